@@ -45,8 +45,9 @@ struct Cli {
 enum Command {
     /// Derived geometry, kinematics, loads, lumped parameters and design checks of a system.
     Info(SystemArgs),
-    /// Natural frequencies of the lumped model at mean mesh stiffness, classified.
-    Modes(SystemArgs),
+    /// Natural frequencies at mean mesh stiffness, classified: the lumped model (rigid ring) or
+    /// the coupled planetary set with the ring's elastic modes (`--ring modal`).
+    Modes(modes::ModesArgs),
     /// Resonance map: sun speeds where ring modes and lumped modes meet mesh harmonics,
     /// with the selection rules (docs/RING.md).
     Resonances(resonances::ResonancesArgs),

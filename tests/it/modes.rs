@@ -131,3 +131,52 @@ fn paper_set_modes_run() {
         assert!(v["modes"].as_array().unwrap().len() > 5);
     }
 }
+
+/// `modes --ring modal`: the coupled modal analysis (issue 4, brief §2.5) of the paper set with
+/// its 20 Table 2 ring modes. One mode per DOF (18 lumped + 20 ring); every ring mode of the
+/// table is found again as a coupled mode dominated by the ring, of the same order, near the
+/// free-ring frequency (the meshes shift it); the rigid analysis is what `--ring rigid` gives.
+#[test]
+fn coupled_modes_of_the_paper_set() {
+    let p = system("paper-l-ring.toml");
+    let v = run_json(&["modes", p.to_str().unwrap(), "--ring", "modal", "--json"]);
+    assert_eq!(v["ring"], "modal");
+    assert_eq!(v["dof"], 38);
+    assert_eq!(v["ring_modes"], 20);
+    let modes = v["modes"].as_array().unwrap();
+    assert_eq!(modes.len(), 38);
+    let mut last = 0.0;
+    for m in modes {
+        let f = m["frequency_hz"].as_f64().unwrap();
+        assert!(f >= last, "ascending");
+        last = f;
+        let share = m["ring_share"].as_f64().unwrap();
+        assert!((0.0..=1.0 + 1e-12).contains(&share));
+    }
+    // The 3ND twin at 645.37 Hz: the paper set's 3 planets load order 3, so one of the pair
+    // couples to the planetary set; the other stays a pure ring mode at its free frequency
+    // (orthogonal to the N = 3 loading pattern at t = 0).
+    let pure = modes
+        .iter()
+        .find(|m| {
+            let f = m["frequency_hz"].as_f64().unwrap();
+            (f - 645.5).abs() < 2.0
+        })
+        .expect("a mode near 645 Hz");
+    assert!(pure["ring_share"].as_f64().unwrap() > 0.99);
+    assert_eq!(pure["ring_orders"][0]["order"], 3);
+    // Each nodal-diameter order 1..=7 leads at least one ring-dominated mode.
+    for order in 1..=7u64 {
+        assert!(
+            modes.iter().any(|m| m["ring_share"].as_f64().unwrap() > 0.5
+                && m["ring_orders"][0]["order"] == order),
+            "no ring-dominated coupled mode of order {order}"
+        );
+    }
+    let rigid = run_json(&["modes", p.to_str().unwrap(), "--ring", "rigid", "--json"]);
+    assert_eq!(rigid["ring"], "rigid");
+    assert_eq!(rigid["dof"], 18);
+    let bad = run(&["modes", p.to_str().unwrap(), "--ring", "soft"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--ring"));
+}
