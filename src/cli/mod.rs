@@ -24,6 +24,7 @@ mod simulate;
 mod slurm;
 mod status;
 mod sweep_run;
+mod validate;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -70,6 +71,9 @@ enum Command {
     Status(status::StatusArgs),
     /// Merge small part files of a dataset without changing any value.
     Compact(compact::CompactArgs),
+    /// Compute every verification check (published value beside ours) and write the
+    /// validation document, docs/VALIDATION.md.
+    Validate(validate::ValidateArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -125,6 +129,11 @@ pub fn main() -> ExitCode {
         Command::Plan(a) => plan::run(&a),
         Command::Status(a) => status::run(&a),
         Command::Compact(a) => compact::run(&a),
+        Command::Validate(a) => match validate::run(&a) {
+            Ok(validate::Outcome::Ok) => Ok(()),
+            Ok(validate::Outcome::SomeFailed) => return ExitCode::from(3),
+            Err(e) => Err(e),
+        },
         Command::Run(a) => match sweep_run::run(&a) {
             Ok(sweep_run::Outcome::Ok) => Ok(()),
             Ok(sweep_run::Outcome::SomeFailed) => return ExitCode::from(3),

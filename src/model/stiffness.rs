@@ -212,6 +212,44 @@ pub fn per_width_to_n_per_m(c: f64, face_width_m: f64) -> f64 {
     c * face_width_m * 1e3 * 1e6
 }
 
+/// Transverse contact ratio of ISO/TR 6336-30:2017 example 1 (benchmarks.md §4.1), derived
+/// from the example's geometry. The example's tip diameters are not in benchmarks.md, so
+/// this assumes standard addenda h_a = m_n (1 + x) (no tip shortening) at the stated
+/// a_w = 500 mm, β = 15.8°: d = m_n z / cos β, d_b = d cos α_t, tan α_t = tan α_n / cos β,
+/// cos α_wt = a cos α_t / a_w, p_bt = π m_n cos α_t / cos β and
+/// ε_α = [√(r_a1² − r_b1²) + √(r_a2² − r_b2²) − a_w sin α_wt] / p_bt (ISO 21771 §5.4).
+/// Result: ε_α = 1.54934, against 1.54909 implied by the reference c_γα / c'
+/// (0.016 % apart).
+pub fn tr_6336_30_example_1_contact_ratio() -> f64 {
+    let (mn, z1, z2, x1, x2) = (8.0_f64, 17.0_f64, 103.0_f64, 0.145_f64, 0.0_f64);
+    let (alpha_n, beta, a_w) = (20f64.to_radians(), 15.8f64.to_radians(), 500.0_f64);
+    let alpha_t = (alpha_n.tan() / beta.cos()).atan();
+    let (d1, d2) = (mn * z1 / beta.cos(), mn * z2 / beta.cos());
+    let (rb1, rb2) = (d1 * alpha_t.cos() / 2.0, d2 * alpha_t.cos() / 2.0);
+    let (ra1, ra2) = (d1 / 2.0 + mn * (1.0 + x1), d2 / 2.0 + mn * (1.0 + x2));
+    let alpha_wt = ((d1 + d2) / 2.0 * alpha_t.cos() / a_w).acos();
+    let pbt = std::f64::consts::PI * mn * alpha_t.cos() / beta.cos();
+    ((ra1 * ra1 - rb1 * rb1).sqrt() + (ra2 * ra2 - rb2 * rb2).sqrt() - a_w * alpha_wt.sin()) / pbt
+}
+
+/// ISO/TR 6336-30:2017 example 1 (benchmarks.md §4.1) as method-B inputs: m_n = 8 mm,
+/// α_n = 20°, z = 17/103, x = 0.145/0, β = 15.8°, basic rack D (h_fP/m_n = 1.4), solid blanks
+/// (C_R = 1), C_M = 0.8, ε_α from [`tr_6336_30_example_1_contact_ratio`].
+pub fn tr_6336_30_example_1() -> IsoInput {
+    IsoInput {
+        z1: 17,
+        z2: Some(103),
+        x1: 0.145,
+        x2: 0.0,
+        alpha_n: 20f64.to_radians(),
+        beta: 15.8f64.to_radians(),
+        rack_dedendum: 1.4,
+        cm: 0.8,
+        cr: 1.0,
+        contact_ratio: tr_6336_30_example_1_contact_ratio(),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -238,33 +276,12 @@ mod tests {
         assert!(rel(r.c_single, 12.37047) < 5e-4, "c' = {}", r.c_single);
     }
 
-    /// Transverse contact ratio of ISO/TR 6336-30:2017 example 1 (benchmarks.md §4.1), derived
-    /// from the example's geometry. The example's tip diameters are not in benchmarks.md, so
-    /// this assumes standard addenda h_a = m_n (1 + x) (no tip shortening) at the stated
-    /// a_w = 500 mm, β = 15.8°: d = m_n z / cos β, d_b = d cos α_t, tan α_t = tan α_n / cos β,
-    /// cos α_wt = a cos α_t / a_w, p_bt = π m_n cos α_t / cos β and
-    /// ε_α = [√(r_a1² − r_b1²) + √(r_a2² − r_b2²) − a_w sin α_wt] / p_bt (ISO 21771 §5.4).
-    /// Result: ε_α = 1.54934, against 1.54909 implied by the reference c_γα / c'
-    /// (0.016 % apart).
-    fn example_1_contact_ratio() -> f64 {
-        let (mn, z1, z2, x1, x2) = (8.0_f64, 17.0_f64, 103.0_f64, 0.145_f64, 0.0_f64);
-        let (alpha_n, beta, a_w) = (20f64.to_radians(), 15.8f64.to_radians(), 500.0_f64);
-        let alpha_t = (alpha_n.tan() / beta.cos()).atan();
-        let (d1, d2) = (mn * z1 / beta.cos(), mn * z2 / beta.cos());
-        let (rb1, rb2) = (d1 * alpha_t.cos() / 2.0, d2 * alpha_t.cos() / 2.0);
-        let (ra1, ra2) = (d1 / 2.0 + mn * (1.0 + x1), d2 / 2.0 + mn * (1.0 + x2));
-        let alpha_wt = ((d1 + d2) / 2.0 * alpha_t.cos() / a_w).acos();
-        let pbt = std::f64::consts::PI * mn * alpha_t.cos() / beta.cos();
-        ((ra1 * ra1 - rb1 * rb1).sqrt() + (ra2 * ra2 - rb2 * rb2).sqrt() - a_w * alpha_wt.sin())
-            / pbt
-    }
-
     /// ISO/TR 6336-30:2017 example 1 (benchmarks.md §4.1): the mesh stiffness
     /// c_γα = c'(0.75 ε_α + 0.25) = 17.46485 N/(mm·µm) to 4 significant digits, with ε_α
-    /// derived from the example's geometry ([`example_1_contact_ratio`]).
+    /// derived from the example's geometry ([`tr_6336_30_example_1_contact_ratio`]).
     #[test]
     fn iso_tr_6336_30_example_1_mesh_stiffness() {
-        let eps = example_1_contact_ratio();
+        let eps = tr_6336_30_example_1_contact_ratio();
         // c_γα / c' of the reference values (benchmarks.md §4.1) gives ε_α back.
         let eps_implied = (17.46485 / 12.37047 - 0.25) / 0.75;
         assert!(

@@ -4,13 +4,11 @@
 
 use std::f64::consts::PI;
 
-use gearsweep::model::geometry;
 use gearsweep::model::lumped::{LumpedModel, MeshKind};
 use gearsweep::model::samples;
 use gearsweep::model::system::System;
-use gearsweep::post::run::{cycle_tables, respond};
-use gearsweep::post::spectrum::amplitude_spectrum;
-use gearsweep::solve::dynamics::{self, solve_dense};
+use gearsweep::post::checks;
+use gearsweep::post::run::respond;
 use gearsweep::solve::modal::{self, ModeClass};
 
 use crate::common::*;
@@ -110,67 +108,8 @@ fn harmonic_response_matches_frequency_domain() {
             ("errors.sun_mesh.amplitude_um", &format!("[{amp_um}]")),
             ("solver.transient_decay", "1e-6"),
         ]);
-        let (r, _) = respond(&sys).unwrap();
-        let (s, rt) = cycle_tables(&sys).unwrap();
-        let d = dynamics::assemble(&sys, s, rt, None).unwrap();
-        let n = d.n;
-        let w = 2.0 * PI * d.f_mesh;
-        // Full K and C at the mean stiffness.
-        let mut k = d.k_lin.clone();
-        let mut c = d.c_lin.clone();
-        for m in &d.meshes {
-            let km = d.cycles[m.cycle].mean();
-            gearsweep::model::lumped::add_rank_one(&mut k, n, km, &m.g);
-            gearsweep::model::lumped::add_rank_one(&mut c, n, m.c, &m.g);
-        }
-        // F = −Σ_j (k_j + iω c_j) E_j g_j, E_j = A e^{−i 2π γ_j} on the sun meshes.
-        let (mut fr, mut fi) = (vec![0.0; n], vec![0.0; n]);
-        let mut e = Vec::new();
-        for m in &d.meshes {
-            let km = d.cycles[m.cycle].mean();
-            let (er, ei) = if m.kind == MeshKind::SunPlanet {
-                let ph = -2.0 * PI * m.lag;
-                (amp_um * 1e-6 * ph.cos(), amp_um * 1e-6 * ph.sin())
-            } else {
-                (0.0, 0.0)
-            };
-            e.push((er, ei));
-            // (km + iωc)(er + i ei)
-            let (pr, pi) = (km * er - w * m.c * ei, km * ei + w * m.c * er);
-            for &(i, g) in &m.g {
-                fr[i] -= pr * g;
-                fi[i] -= pi * g;
-            }
-        }
-        // Real 2n form: [[K − ω²M, −ωC], [ωC, K − ω²M]] [xr; xi] = [fr; fi].
-        let mut a = vec![0.0; 4 * n * n];
-        for i in 0..n {
-            for j in 0..n {
-                let kd = k[i * n + j] - if i == j { w * w * d.mass[i] } else { 0.0 };
-                a[i * 2 * n + j] = kd;
-                a[(i + n) * 2 * n + j + n] = kd;
-                a[i * 2 * n + j + n] = -w * c[i * n + j];
-                a[(i + n) * 2 * n + j] = w * c[i * n + j];
-            }
-        }
-        let b: Vec<f64> = fr.iter().chain(&fi).copied().collect();
-        let x = solve_dense(&a, &b, 2 * n).unwrap();
-        let m0 = &d.meshes[0];
-        let km = d.cycles[m0.cycle].mean();
-        let (mut dr, mut di) = e[0];
-        for &(i, g) in &m0.g {
-            dr += g * x[i];
-            di += g * x[i + n];
-        }
-        let want = (dr * dr + di * di).sqrt() * (km * km + (w * m0.c).powi(2)).sqrt();
-        let f = r.column(&r.force, 0);
-        let mut planner = realfft::RealFftPlanner::new();
-        let (freq, spec) = amplitude_spectrum(&mut planner, &f, r.dt, 1.5 * d.f_mesh);
-        let k_bin = freq
-            .iter()
-            .position(|&v| (v - d.f_mesh).abs() < 1e-6 * d.f_mesh)
-            .expect("the mesh frequency falls on a bin");
-        let got = spec[k_bin];
+        let c = checks::harmonic_response(&sys, amp_um).unwrap();
+        let (got, want) = (c.time_domain, c.frequency_domain);
         assert!(
             rel(got, want) < 5e-3,
             "f_mesh {f_mesh:.2} Hz: time domain {got:.4} N vs frequency domain {want:.4} N"
@@ -185,55 +124,13 @@ fn harmonic_response_matches_frequency_domain() {
 fn rigid_ring_selection_rules() {
     for (n, zs, zr) in [(3usize, 48u32, 162u32), (5, 48, 162), (4, 49, 163)] {
         let sys = samples::lin_parker_1999(n);
-        let model = LumpedModel::new(&sys);
-        let res = modal::analyse(&model, 0.0).unwrap();
-        let angles = geometry::equal_angles(n);
-        let (gs, gr) = geometry::tooth_count_phases(&angles, zs, zr);
-        for l in 1..=5u32 {
-            let k = (l * zs) as usize % n;
-            let allowed = if k == 0 {
-                ModeClass::Rotational
-            } else if k == 1 || k == n - 1 {
-                ModeClass::Translational
-            } else {
-                ModeClass::Planet
-            };
-            for (kind, phases) in [(MeshKind::SunPlanet, &gs), (MeshKind::RingPlanet, &gr)] {
-                let dim = model.len();
-                let (mut fr, mut fi) = (vec![0.0; dim], vec![0.0; dim]);
-                for m in model.meshes.iter().filter(|m| m.kind == kind) {
-                    let ph = 2.0 * PI * f64::from(l) * phases[m.planet];
-                    for &(i, g) in &m.g {
-                        fr[i] += g * ph.cos();
-                        fi[i] += g * ph.sin();
-                    }
-                }
-                let fnorm = fr.iter().chain(&fi).map(|v| v * v).sum::<f64>().sqrt();
-                let mut largest_allowed = 0.0f64;
-                for g in &res.groups {
-                    for &mi in &g.modes {
-                        let phi = &res.modes[mi].shape;
-                        let pn = phi.iter().map(|v| v * v).sum::<f64>().sqrt();
-                        let re: f64 = phi.iter().zip(&fr).map(|(a, b)| a * b).sum();
-                        let im: f64 = phi.iter().zip(&fi).map(|(a, b)| a * b).sum();
-                        let relf = (re * re + im * im).sqrt() / (fnorm * pn);
-                        if g.class == allowed {
-                            largest_allowed = largest_allowed.max(relf);
-                        } else {
-                            assert!(
-                                relf <= 1e-9,
-                                "N={n} z_s={zs} l={l} {kind:?}: {:?} mode at {:.1} Hz gets {relf:e}",
-                                g.class,
-                                g.frequency_hz
-                            );
-                        }
-                    }
-                }
-                assert!(
-                    largest_allowed > 1e-3,
-                    "N={n} l={l}: allowed {allowed:?} not excited"
-                );
-            }
-        }
+        let sel = checks::rigid_selection(&sys, zs, zr, 5).unwrap();
+        assert!(sel.forbidden_cases > 0);
+        assert!(
+            sel.max_forbidden <= 1e-9,
+            "N={n} z_s={zs}: a forbidden mode class gets {:e}",
+            sel.max_forbidden
+        );
+        assert!(sel.max_allowed > 1e-3, "N={n}: allowed classes not excited");
     }
 }

@@ -2,9 +2,8 @@
 //! pattern under in-phase meshing, consistency with the rigid ring, and the elastic-ring
 //! selection rules (benchmarks.md §3).
 
-use std::f64::consts::PI;
-
 use gearsweep::model::system::System;
+use gearsweep::post::checks;
 use gearsweep::post::record::OutputOptions;
 use gearsweep::post::run::{simulate, solve};
 use gearsweep::solve::coupled;
@@ -38,21 +37,10 @@ fn five_planets_in_phase_beat_at_5nd() {
         ("ring.model", "\"modal\""),
     ]);
     let s = solve(&sys).unwrap();
-    let r = &s.response;
     let kin = sys.kinematics().unwrap();
-    let revs = s.plan.revolutions as f64;
-    let mut planner = realfft::RealFftPlanner::new();
-    let (f, a) =
-        gearsweep::post::spectrum::amplitude_spectrum(&mut planner, &r.rim, r.dt, 2.0 * kin.f_mesh);
-    // Bins are f_carrier/revs apart; order 162 is f_mesh.
-    let order = |k: usize| f[k] / kin.f_carrier;
-    let mut near: Vec<usize> = (0..f.len())
-        .filter(|&k| (order(k) - 162.0).abs() <= 20.0)
-        .collect();
-    near.sort_by(|&i, &j| a[j].total_cmp(&a[i]));
-    let mut top: Vec<f64> = near[..2].iter().map(|&k| order(k)).collect();
-    top.sort_by(f64::total_cmp);
-    let bin = 1.0 / revs;
+    let beat = checks::rim_beat(&s, kin.f_mesh, kin.f_carrier, 162).unwrap();
+    let top = beat.top_orders;
+    let bin = beat.bin_orders;
     assert!(
         (top[0] - 157.0).abs() <= bin + 1e-9,
         "lines at orders {top:?}"
@@ -61,34 +49,7 @@ fn five_planets_in_phase_beat_at_5nd() {
         (top[1] - 167.0).abs() <= bin + 1e-9,
         "lines at orders {top:?}"
     );
-    // Envelope: band-limited analytic signal around f_mesh, then its dominant frequency.
-    let n = r.rim.len();
-    let mut planner2 = realfft::RealFftPlanner::<f64>::new();
-    let fft = planner2.plan_fft_forward(n);
-    let mut x = r.rim.clone();
-    let mut spec = fft.make_output_vec();
-    fft.process(&mut x, &mut spec).unwrap();
-    let band: Vec<usize> = (0..spec.len())
-        .filter(|&k| ((k as f64 / revs) - 162.0).abs() <= 20.0)
-        .collect();
-    let env: Vec<f64> = (0..n)
-        .map(|i| {
-            let (mut re, mut im) = (0.0, 0.0);
-            for &k in &band {
-                let ph = 2.0 * PI * (k * i) as f64 / n as f64;
-                let (s, c) = ph.sin_cos();
-                re += spec[k].re * c - spec[k].im * s;
-                im += spec[k].re * s + spec[k].im * c;
-            }
-            (re * re + im * im).sqrt()
-        })
-        .collect();
-    let (fe, ae) =
-        gearsweep::post::spectrum::amplitude_spectrum(&mut planner, &env, r.dt, kin.f_mesh);
-    let k = (1..fe.len())
-        .max_by(|&i, &j| ae[i].total_cmp(&ae[j]))
-        .unwrap();
-    let period_cycles = kin.f_mesh / fe[k];
+    let period_cycles = beat.envelope_period_mesh_cycles;
     assert!(
         (period_cycles - 16.2).abs() <= 0.5,
         "envelope period {period_cycles} mesh cycles"
@@ -119,21 +80,7 @@ fn table5_pattern_in_phase() {
                 ("ring.model", "\"modal\""),
             ]);
             let out = simulate(&sys, &OutputOptions::default()).unwrap();
-            let modal = match out.metric("modal_rms") {
-                Some(gearsweep::post::record::Value::ListF64(v)) => v.clone(),
-                other => panic!("modal_rms: {other:?}"),
-            };
-            let model = sys.ring_model.as_ref().unwrap();
-            let pair: f64 = model
-                .modes
-                .iter()
-                .zip(&modal)
-                .filter(|(md, _)| {
-                    md.order == m && md.kind == gearsweep::model::ring::RingModeType::NodalDiameter
-                })
-                .map(|(_, v)| v * v)
-                .sum::<f64>()
-                .sqrt();
+            let pair = checks::nd_pair_rms(&sys, &out, m);
             resp.push((m, pair));
         }
         let best = resp.iter().max_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
@@ -208,53 +155,17 @@ fn elastic_ring_selection_rules() {
                 ("planets.enforce_assembly", "false"),
                 ("ring.model", "\"modal\""),
             ]);
-            let (s, r) = gearsweep::post::run::cycle_tables(&sys).unwrap();
-            let modes = gearsweep::post::run::ring_modes(&sys).unwrap();
-            let d = gearsweep::solve::dynamics::assemble(&sys, s, r, Some(&modes)).unwrap();
-            let ring = d.ring.as_ref().unwrap();
-            let kin = sys.kinematics().unwrap();
-            let zr = 162i64;
-            // One carrier revolution sampled finely enough for order l z_r + m.
-            let samples = 4096usize;
-            let t_rev = 1.0 / kin.f_carrier;
-            let ring_meshes: Vec<&gearsweep::solve::dynamics::MeshDyn> = d
-                .meshes
-                .iter()
-                .filter(|m| m.kind == gearsweep::model::lumped::MeshKind::RingPlanet)
-                .collect();
-            for l in 0..=3i64 {
-                for (k, md) in ring.modes.iter().enumerate() {
-                    let m = i64::from(md.order);
-                    for sign in [1i64, -1] {
-                        let order = l * zr + sign * m;
-                        // Q(t) = Σ_n exp(i 2π l τ_n(t)) G_kn(t), its Fourier coefficient at
-                        // `order` carrier orders.
-                        let (mut re, mut im) = (0.0, 0.0);
-                        for i in 0..samples {
-                            let t = i as f64 * t_rev / samples as f64;
-                            for mesh in &ring_meshes {
-                                let tau = d.f_mesh * t - mesh.lag;
-                                let g = ring.gradient(k, mesh.planet, t).0;
-                                let ph = 2.0 * PI * (l as f64) * tau
-                                    - 2.0 * PI * order as f64 * t / t_rev;
-                                re += g * ph.cos();
-                                im += g * ph.sin();
-                            }
-                        }
-                        let scale =
-                            n as f64 * (md.radial.abs() + md.tangential.abs()) * samples as f64;
-                        let c = (re * re + im * im).sqrt() / scale;
-                        let allowed = if phasing == "in-phase" {
-                            m % n as i64 == 0
-                        } else {
-                            order.rem_euclid(n as i64) == 0
-                        };
-                        if !allowed {
-                            assert!(c <= 1e-9, "{phasing} N={n} l={l} m={m} sign {sign}: {c:e}");
-                        }
-                    }
-                }
-            }
+            let sel = checks::elastic_selection(&sys, 162, 3).unwrap();
+            assert!(sel.forbidden_cases > 0 && sel.cases == 2 * 4 * 20);
+            assert!(
+                sel.max_forbidden <= 1e-9,
+                "{phasing} N={n}: a forbidden order gets {:e}",
+                sel.max_forbidden
+            );
+            assert!(
+                sel.max_allowed > 1e-3,
+                "{phasing} N={n}: allowed orders not loaded"
+            );
         }
     }
 }

@@ -1,0 +1,333 @@
+//! Verification computations of brief §6 that need more than one metric: the moving-load beat of
+//! the rim displacement (the paper's Fig. 8), the linear frequency-domain check, and the modal
+//! forces behind the selection rules (benchmarks.md §3).
+//!
+//! Owns the numbers; the tests (`tests/it/{physics,ring}.rs`) assert them against their sources
+//! and `gearsweep validate` (`report::validation`) tabulates the same numbers in
+//! docs/VALIDATION.md, so each check is computed in one place.
+
+use std::f64::consts::PI;
+
+use realfft::RealFftPlanner;
+
+use crate::model::geometry;
+use crate::model::lumped::{self, LumpedModel, MeshKind};
+use crate::model::ring::RingModeType;
+use crate::model::system::System;
+use crate::post::record::{RunOutput, Value};
+use crate::post::run::{RunError, Solved, cycle_tables, respond, ring_modes};
+use crate::post::spectrum::amplitude_spectrum;
+use crate::solve::dynamics::{self, solve_dense};
+use crate::solve::modal::{self, ModeClass};
+
+/// The beat signature of the rim radial displacement around the mesh frequency.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Beat {
+    /// Carrier orders (fixed-frame frequency / f_carrier) of the two largest spectral lines
+    /// within ±20 orders of the mesh order z_r, ascending.
+    pub top_orders: [f64; 2],
+    /// Spectral bin width in carrier orders (1 / revolutions of the steady window).
+    pub bin_orders: f64,
+    /// Period of the dominant envelope oscillation, in mesh cycles.
+    pub envelope_period_mesh_cycles: f64,
+}
+
+/// Beat of a flexible-ring run's rim displacement (benchmarks.md §1.5, the paper's Fig. 8): the
+/// two largest lines near f_mesh, and the envelope period. The envelope is the magnitude of the
+/// band-limited analytic signal (orders z_r ± 20), its period the inverse of the envelope
+/// spectrum's largest non-zero line. Two travelling components at (z_r ± m) f_carrier beat with
+/// period f_mesh/(2 m f_carrier) = z_r/(2m) mesh cycles.
+pub fn rim_beat(s: &Solved, f_mesh: f64, f_carrier: f64, z_r: u32) -> Option<Beat> {
+    let r = &s.response;
+    if r.rim.len() < 16 {
+        return None;
+    }
+    let revs = s.plan.revolutions as f64;
+    let mesh_order = f64::from(z_r);
+    let mut planner = RealFftPlanner::new();
+    let (f, a) = amplitude_spectrum(&mut planner, &r.rim, r.dt, 2.0 * f_mesh);
+    let order = |k: usize| f[k] / f_carrier;
+    let mut near: Vec<usize> = (0..f.len())
+        .filter(|&k| (order(k) - mesh_order).abs() <= 20.0)
+        .collect();
+    if near.len() < 2 {
+        return None;
+    }
+    near.sort_by(|&i, &j| a[j].total_cmp(&a[i]));
+    let mut top = [order(near[0]), order(near[1])];
+    top.sort_by(f64::total_cmp);
+
+    let n = r.rim.len();
+    let fft = planner.plan_fft_forward(n);
+    let mut x = r.rim.clone();
+    let mut spec = fft.make_output_vec();
+    fft.process(&mut x, &mut spec).ok()?;
+    let band: Vec<usize> = (0..spec.len())
+        .filter(|&k| ((k as f64 / revs) - mesh_order).abs() <= 20.0)
+        .collect();
+    let env: Vec<f64> = (0..n)
+        .map(|i| {
+            let (mut re, mut im) = (0.0, 0.0);
+            for &k in &band {
+                let ph = 2.0 * PI * (k * i) as f64 / n as f64;
+                let (s, c) = ph.sin_cos();
+                re += spec[k].re * c - spec[k].im * s;
+                im += spec[k].re * s + spec[k].im * c;
+            }
+            (re * re + im * im).sqrt()
+        })
+        .collect();
+    let (fe, ae) = amplitude_spectrum(&mut planner, &env, r.dt, f_mesh);
+    let k = (1..fe.len()).max_by(|&i, &j| ae[i].total_cmp(&ae[j]))?;
+    Some(Beat {
+        top_orders: top,
+        bin_orders: 1.0 / revs,
+        envelope_period_mesh_cycles: f_mesh / fe[k],
+    })
+}
+
+/// The linear check at one operating point: the amplitude of the first sun–planet mesh force at
+/// f_mesh from the time integration and from the frequency-domain solution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HarmonicCheck {
+    /// Mesh frequency (Hz).
+    pub f_mesh: f64,
+    /// Time-domain amplitude (N): the spectral line at f_mesh of the steady window.
+    pub time_domain: f64,
+    /// Frequency-domain amplitude (N): (K − ω²M + iωC) X = F.
+    pub frequency_domain: f64,
+}
+
+/// Linear time-invariant check (brief §6): `sys` must have constant mesh stiffness (e.g.
+/// `mesh.time_varying = "iso"`) and a harmonic transmission error of amplitude `amp_um` at
+/// f_mesh on the sun meshes only (`errors.sun_mesh.amplitude_um = [amp_um]`). The steady
+/// response is then the solution of (K − ω²M + iωC) X = F at ω = 2π f_mesh, with the mean-stiffness
+/// K and C of every mesh and F = −Σ_j (k_j + iω c_j) E_j g_j, E_j = A e^{−i 2π γ_j} (γ_j the
+/// mesh lag), solved in the real 2n form [[K − ω²M, −ωC], [ωC, K − ω²M]].
+pub fn harmonic_response(sys: &System, amp_um: f64) -> Result<HarmonicCheck, RunError> {
+    let (r, _) = respond(sys)?;
+    let (s, rt) = cycle_tables(sys)?;
+    let d = dynamics::assemble(sys, s, rt, None)?;
+    let n = d.n;
+    let w = 2.0 * PI * d.f_mesh;
+    let mut k = d.k_lin.clone();
+    let mut c = d.c_lin.clone();
+    for m in &d.meshes {
+        let km = d.cycles[m.cycle].mean();
+        lumped::add_rank_one(&mut k, n, km, &m.g);
+        lumped::add_rank_one(&mut c, n, m.c, &m.g);
+    }
+    let (mut fr, mut fi) = (vec![0.0; n], vec![0.0; n]);
+    let mut e = Vec::with_capacity(d.meshes.len());
+    for m in &d.meshes {
+        let km = d.cycles[m.cycle].mean();
+        let (er, ei) = if m.kind == MeshKind::SunPlanet {
+            let ph = -2.0 * PI * m.lag;
+            (amp_um * 1e-6 * ph.cos(), amp_um * 1e-6 * ph.sin())
+        } else {
+            (0.0, 0.0)
+        };
+        e.push((er, ei));
+        let (pr, pi) = (km * er - w * m.c * ei, km * ei + w * m.c * er);
+        for &(i, g) in &m.g {
+            fr[i] -= pr * g;
+            fi[i] -= pi * g;
+        }
+    }
+    let mut a = vec![0.0; 4 * n * n];
+    for i in 0..n {
+        for j in 0..n {
+            let kd = k[i * n + j] - if i == j { w * w * d.mass[i] } else { 0.0 };
+            a[i * 2 * n + j] = kd;
+            a[(i + n) * 2 * n + j + n] = kd;
+            a[i * 2 * n + j + n] = -w * c[i * n + j];
+            a[(i + n) * 2 * n + j] = w * c[i * n + j];
+        }
+    }
+    let b: Vec<f64> = fr.iter().chain(&fi).copied().collect();
+    let x = solve_dense(&a, &b, 2 * n)?;
+    let m0 = &d.meshes[0];
+    let km = d.cycles[m0.cycle].mean();
+    let (mut dr, mut di) = e[0];
+    for &(i, g) in &m0.g {
+        dr += g * x[i];
+        di += g * x[i + n];
+    }
+    let want = (dr * dr + di * di).sqrt() * (km * km + (w * m0.c).powi(2)).sqrt();
+    let f = r.column(&r.force, 0);
+    let mut planner = RealFftPlanner::new();
+    let (freq, spec) = amplitude_spectrum(&mut planner, &f, r.dt, 1.5 * d.f_mesh);
+    let got = freq
+        .iter()
+        .position(|&v| (v - d.f_mesh).abs() < 1e-6 * d.f_mesh)
+        .map_or(f64::NAN, |k| spec[k]);
+    Ok(HarmonicCheck {
+        f_mesh: d.f_mesh,
+        time_domain: got,
+        frequency_domain: want,
+    })
+}
+
+/// Summary of a selection-rule check: relative modal forces of the combinations the rule forbids
+/// (must be round-off) and of those it allows (must not vanish).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Selection {
+    /// Combinations examined.
+    pub cases: usize,
+    /// Largest relative modal force among the forbidden ones.
+    pub max_forbidden: f64,
+    /// Largest relative modal force among the allowed ones.
+    pub max_allowed: f64,
+    /// Forbidden combinations examined.
+    pub forbidden_cases: usize,
+}
+
+impl Selection {
+    fn new() -> Self {
+        Self {
+            cases: 0,
+            max_forbidden: 0.0,
+            max_allowed: 0.0,
+            forbidden_cases: 0,
+        }
+    }
+
+    fn add(&mut self, allowed: bool, value: f64) {
+        self.cases += 1;
+        if allowed {
+            self.max_allowed = self.max_allowed.max(value);
+        } else {
+            self.forbidden_cases += 1;
+            self.max_forbidden = self.max_forbidden.max(value);
+        }
+    }
+}
+
+/// Rigid-ring selection rule (Parker 2000; benchmarks.md §3) on the lumped model of `sys` with
+/// N equally spaced planets and tooth-count phases of (z_s, z_r): the l-th mesh harmonic's modal
+/// force |φᵀ F_l| / (|F_l| |φ|), F_l = Σ_n e^{i 2π l γ_n} g_n over the sun (or ring) meshes, on
+/// every mode, l = 1..=l_max. Allowed class for k = (l z_s) mod N: k = 0 rotational, k = 1 or
+/// N − 1 translational, otherwise planet modes.
+pub fn rigid_selection(
+    sys: &System,
+    z_s: u32,
+    z_r: u32,
+    l_max: u32,
+) -> Result<Selection, modal::ModalError> {
+    let n = sys.planets.count;
+    let model = LumpedModel::new(sys);
+    let res = modal::analyse(&model, 0.0)?;
+    let angles = geometry::equal_angles(n);
+    let (gs, gr) = geometry::tooth_count_phases(&angles, z_s, z_r);
+    let mut out = Selection::new();
+    for l in 1..=l_max {
+        let k = (l * z_s) as usize % n;
+        let allowed = if k == 0 {
+            ModeClass::Rotational
+        } else if k == 1 || k == n - 1 {
+            ModeClass::Translational
+        } else {
+            ModeClass::Planet
+        };
+        for (kind, phases) in [(MeshKind::SunPlanet, &gs), (MeshKind::RingPlanet, &gr)] {
+            let dim = model.len();
+            let (mut fr, mut fi) = (vec![0.0; dim], vec![0.0; dim]);
+            for m in model.meshes.iter().filter(|m| m.kind == kind) {
+                let ph = 2.0 * PI * f64::from(l) * phases[m.planet];
+                for &(i, g) in &m.g {
+                    fr[i] += g * ph.cos();
+                    fi[i] += g * ph.sin();
+                }
+            }
+            let fnorm = fr.iter().chain(&fi).map(|v| v * v).sum::<f64>().sqrt();
+            for g in &res.groups {
+                for &mi in &g.modes {
+                    let phi = &res.modes[mi].shape;
+                    let pn = phi.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    let re: f64 = phi.iter().zip(&fr).map(|(a, b)| a * b).sum();
+                    let im: f64 = phi.iter().zip(&fi).map(|(a, b)| a * b).sum();
+                    out.add(
+                        g.class == allowed,
+                        (re * re + im * im).sqrt() / (fnorm * pn),
+                    );
+                }
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Elastic-ring selection rule (benchmarks.md §3) for the modal ring of `sys`: the Fourier
+/// coefficient, at carrier order l z_r + s m, of the l-th harmonic's load on ring mode k,
+/// Q(t) = Σ_n e^{i 2π l τ_n(t)} G_kn(t) over one carrier revolution (4096 samples), relative to
+/// N (|R_k| + |T_k|). Allowed: (l z_r + s m) ≡ 0 (mod N) with tooth-count phasing, m ≡ 0 (mod N)
+/// in phase. l = 0..=l_max, s = ±1, every mode of the table.
+pub fn elastic_selection(sys: &System, z_r: u32, l_max: u32) -> Result<Selection, RunError> {
+    let (s, r) = cycle_tables(sys)?;
+    let modes = ring_modes(sys).unwrap_or_default();
+    let d = dynamics::assemble(sys, s, r, Some(&modes))?;
+    let mut out = Selection::new();
+    let Some(ring) = d.ring.as_ref() else {
+        return Ok(out);
+    };
+    let Some(kin) = sys.kinematics() else {
+        return Ok(out);
+    };
+    let n = sys.planets.count as i64;
+    let in_phase = sys.planets.phasing == crate::model::raw::Phasing::InPhase;
+    let zr = i64::from(z_r);
+    let samples = 4096usize;
+    let t_rev = 1.0 / kin.f_carrier;
+    let ring_meshes: Vec<&dynamics::MeshDyn> = d
+        .meshes
+        .iter()
+        .filter(|m| m.kind == MeshKind::RingPlanet)
+        .collect();
+    for l in 0..=i64::from(l_max) {
+        for (k, md) in ring.modes.iter().enumerate() {
+            let m = i64::from(md.order);
+            for sign in [1i64, -1] {
+                let order = l * zr + sign * m;
+                let (mut re, mut im) = (0.0, 0.0);
+                for i in 0..samples {
+                    let t = i as f64 * t_rev / samples as f64;
+                    for mesh in &ring_meshes {
+                        let tau = d.f_mesh * t - mesh.lag;
+                        let g = ring.gradient(k, mesh.planet, t).0;
+                        let ph = 2.0 * PI * (l as f64) * tau - 2.0 * PI * order as f64 * t / t_rev;
+                        re += g * ph.cos();
+                        im += g * ph.sin();
+                    }
+                }
+                let scale = n as f64 * (md.radial.abs() + md.tangential.abs()) * samples as f64;
+                let allowed = if in_phase {
+                    m % n == 0
+                } else {
+                    order.rem_euclid(n) == 0
+                };
+                out.add(allowed, (re * re + im * im).sqrt() / scale);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// RMS of the modal coordinates of the nodal-diameter pair of order m (root of the sum of the
+/// twins' squared modal RMS) of a flexible-ring run: the Table 5 pattern check
+/// (benchmarks.md §1.4). NaN for a rigid-ring run.
+pub fn nd_pair_rms(sys: &System, out: &RunOutput, m: u32) -> f64 {
+    let Some(Value::ListF64(modal)) = out.metric("modal_rms") else {
+        return f64::NAN;
+    };
+    let Some(model) = sys.ring_model.as_ref() else {
+        return f64::NAN;
+    };
+    model
+        .modes
+        .iter()
+        .zip(modal)
+        .filter(|(md, _)| md.order == m && md.kind == RingModeType::NodalDiameter)
+        .map(|(_, v)| v * v)
+        .sum::<f64>()
+        .sqrt()
+}
