@@ -174,6 +174,30 @@ pub struct RingCoupling {
     pub angles: Vec<f64>,
     /// Probe angle of the rim displacement (rad, fixed frame).
     pub measure_angle: f64,
+    /// Per-mode constants of [`RingCoupling::gradient`] for the hot path, one per mode.
+    pub coef: Vec<RingModeCoef>,
+    /// Highest circumferential order of the modes.
+    pub max_order: usize,
+}
+
+/// Constants of one mode's gradient: with φ = m(θ − θ_o),
+/// G = A cos φ + B sin φ and dG/dt = m Ω_c (B cos φ − A sin φ), A = −sin α_r R, B = cos α_r T
+/// ([`RingCoupling`]); cos φ and sin φ follow from cos mθ, sin mθ by the angle-difference
+/// identities with the stored cos mθ_o, sin mθ_o.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RingModeCoef {
+    /// Circumferential order m.
+    pub order: usize,
+    /// cos(m θ_o).
+    pub cos_o: f64,
+    /// sin(m θ_o).
+    pub sin_o: f64,
+    /// A = −sin α_r R.
+    pub a: f64,
+    /// B = cos α_r T.
+    pub b: f64,
+    /// m Ω_c (rad/s).
+    pub m_omega: f64,
 }
 
 impl RingCoupling {
@@ -187,6 +211,64 @@ impl RingCoupling {
         let g = -self.sin_ar * md.radial * c + self.cos_ar * md.tangential * s;
         let dg = m * self.omega_c * (self.sin_ar * md.radial * s + self.cos_ar * md.tangential * c);
         (g, dg)
+    }
+
+    /// The per-mode constants of [`RingCoupling::gradient`] for `modes` ([`RingModeCoef`]).
+    pub fn coefficients(
+        modes: &[RingModeDyn],
+        sin_ar: f64,
+        cos_ar: f64,
+        omega_c: f64,
+    ) -> Vec<RingModeCoef> {
+        modes
+            .iter()
+            .map(|md| {
+                let m = f64::from(md.order);
+                let (so, co) = (m * md.theta_o).sin_cos();
+                RingModeCoef {
+                    order: md.order as usize,
+                    cos_o: co,
+                    sin_o: so,
+                    a: -sin_ar * md.radial,
+                    b: cos_ar * md.tangential,
+                    m_omega: m * omega_c,
+                }
+            })
+            .collect()
+    }
+
+    /// G_kn(t) and dG_kn/dt of every mode k for planet `planet` into `g` and `dg` (one entry
+    /// per mode), the same values as [`RingCoupling::gradient`] with one `sin_cos` per planet:
+    /// cos mθ and sin mθ for m = 0..=max_order come from de Moivre's recurrence
+    /// (cos(m+1)θ + i sin(m+1)θ) = (cos mθ + i sin mθ)(cos θ + i sin θ) (Abramowitz & Stegun
+    /// 1964, 4.3.16–17 applied repeatedly), whose round-off grows like m ε (m ≤ 20 here).
+    /// `cs` is scratch of at least 2 (max_order + 1) entries.
+    #[inline]
+    pub fn gradients_into(
+        &self,
+        planet: usize,
+        t: f64,
+        g: &mut [f64],
+        dg: &mut [f64],
+        cs: &mut [f64],
+    ) {
+        let th = self.angles[planet] + self.omega_c * t;
+        let (s1, c1) = th.sin_cos();
+        let (cm, sm) = cs.split_at_mut(self.max_order + 1);
+        cm[0] = 1.0;
+        sm[0] = 0.0;
+        for m in 1..=self.max_order {
+            cm[m] = cm[m - 1] * c1 - sm[m - 1] * s1;
+            sm[m] = sm[m - 1] * c1 + cm[m - 1] * s1;
+        }
+        for (k, cf) in self.coef.iter().enumerate() {
+            let (c, s) = (cm[cf.order], sm[cf.order]);
+            // cos(mθ − mθ_o), sin(mθ − mθ_o).
+            let cp = c * cf.cos_o + s * cf.sin_o;
+            let sp = s * cf.cos_o - c * cf.sin_o;
+            g[k] = cf.a * cp + cf.b * sp;
+            dg[k] = cf.m_omega * (cf.b * cp - cf.a * sp);
+        }
     }
 
     /// Radial rim displacement of mode k per unit modal coordinate at the probe angle.
@@ -211,6 +293,46 @@ pub struct MeshState {
     pub impact: f64,
     /// Whether the mesh is out of contact.
     pub lost: bool,
+}
+
+/// The terms of the equations of motion that depend on time only, evaluated once per distinct
+/// stage time and shared by every right-hand side at that time (RK4 evaluates 3 distinct
+/// times per step, and its last one is the next step's first): per mesh the stiffness k_j(τ_j),
+/// the error e_j(t) along the line of action and its rate, and the meshing-impact force; per
+/// planet and ring mode the moving-contact gradient G_kn(t) and its rate. A preallocated
+/// workspace: [`Dynamics::eval_time`] writes into it without allocating.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeTerms {
+    /// The time these terms belong to (s).
+    pub t: f64,
+    /// Mesh stiffness per mesh (N/m).
+    pub k: Vec<f64>,
+    /// Error along the line of action per mesh (m): transmission error, body-rotation errors
+    /// and the mesh-cycle error.
+    pub e: Vec<f64>,
+    /// Its rate (m/s).
+    pub e_dot: Vec<f64>,
+    /// Meshing-impact force per mesh while in contact (N).
+    pub impact: Vec<f64>,
+    /// Ring gradients G_kn(t), `planets × modes` row-major (empty for a rigid ring).
+    pub ring_g: Vec<f64>,
+    /// Their rates dG_kn/dt (1/s).
+    pub ring_dg: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+/// Contact force law (docs/SOLVER.md): F = max(0, k δ + c δ̇) in contact (δ > 0); with a
+/// backlash b, back-side contact F = min(0, k (δ + b) + c δ̇) for δ < −b; otherwise 0 (contact
+/// loss). Returns (force, lost).
+#[inline]
+fn contact_force(k: f64, c: f64, delta: f64, delta_dot: f64, backlash: Option<f64>) -> (f64, bool) {
+    if delta > 0.0 {
+        ((k * delta + c * delta_dot).max(0.0), false)
+    } else if let Some(b) = backlash.filter(|&b| delta < -b) {
+        ((k * (delta + b) + c * delta_dot).min(0.0), true)
+    } else {
+        (0.0, true)
+    }
 }
 
 /// The assembled dynamic system of one run.
@@ -242,6 +364,9 @@ pub struct Dynamics {
     pub natural_hz: Vec<f64>,
     /// Slowest modal decay rate min_k ζ_k ω_k (1/s) of the non-rigid modes.
     pub slowest_decay: f64,
+    /// Each non-rigid mode's decay rate and share of the start transient
+    /// ([`start_transients`]); the transient length is planned from these.
+    pub mode_transients: Vec<ModeTransient>,
     /// Ring modes and their coupling (`None` for a rigid ring).
     pub ring: Option<RingCoupling>,
     /// The linear part in compressed rows for the hot path: row i spans
@@ -288,13 +413,7 @@ impl Dynamics {
                 delta_dot += g * v[i] + dg * q[i];
             }
         }
-        let (force, lost) = if delta > 0.0 {
-            ((k * delta + m.c * delta_dot).max(0.0), false)
-        } else if let Some(b) = self.backlash.filter(|&b| delta < -b) {
-            ((k * (delta + b) + m.c * delta_dot).min(0.0), true)
-        } else {
-            (0.0, true)
-        };
+        let (force, lost) = contact_force(k, m.c, delta, delta_dot, self.backlash);
         let mut impact = 0.0;
         if !m.impact.is_empty() && !lost {
             impact = m.impact_mean;
@@ -336,6 +455,155 @@ impl Dynamics {
             if let (Some(r), MeshKind::RingPlanet) = (&self.ring, mesh.kind) {
                 for k in 0..r.modes.len() {
                     a[r.first + k] -= f * r.gradient(k, mesh.planet, t).0;
+                }
+            }
+            states[j] = st;
+        }
+        for i in 0..n {
+            a[i] *= self.mass_inv[i];
+        }
+    }
+
+    /// A workspace for [`Dynamics::eval_time`] sized for this system (the only allocation of
+    /// the time-only terms; reuse it for every step).
+    pub fn time_terms(&self) -> TimeTerms {
+        let m = self.meshes.len();
+        let (np, nm, mo) = self
+            .ring
+            .as_ref()
+            .map_or((0, 0, 0), |r| (r.angles.len(), r.modes.len(), r.max_order));
+        let mut tt = TimeTerms {
+            t: f64::NAN,
+            k: vec![0.0; m],
+            e: vec![0.0; m],
+            e_dot: vec![0.0; m],
+            impact: vec![0.0; m],
+            ring_g: vec![0.0; np * nm],
+            ring_dg: vec![0.0; np * nm],
+            scratch: vec![0.0; 2 * (mo + 1)],
+        };
+        self.eval_time(0.0, &mut tt);
+        tt
+    }
+
+    /// Evaluate the time-only terms at `t` into `tt` (no allocation). The same values as the
+    /// corresponding parts of [`Dynamics::mesh_state`]: linear interpolation of the mesh-cycle
+    /// table, the sinusoidal body-rotation errors, the mesh-cycle error, the meshing-impact
+    /// Fourier series (its harmonics by de Moivre's recurrence from one `sin_cos`, as in
+    /// [`RingCoupling::gradients_into`]) and the ring gradients.
+    pub fn eval_time(&self, t: f64, tt: &mut TimeTerms) {
+        tt.t = t;
+        for (j, m) in self.meshes.iter().enumerate() {
+            let tau = self.f_mesh * t - m.lag;
+            let (k, e_te, de_te) = self.cycles[m.cycle].eval(tau);
+            let mut e = e_te;
+            let mut e_dot = de_te * self.f_mesh;
+            for s in &m.sinusoids {
+                let (sn, cs) = (s.w * t + s.phi).sin_cos();
+                e += s.a * sn;
+                e_dot += s.a * s.w * cs;
+            }
+            if !m.mesh_error.amplitude.is_empty() {
+                let (me, dme) = m.mesh_error.eval(tau);
+                e += me;
+                e_dot += dme * self.f_mesh;
+            }
+            let mut impact = 0.0;
+            if !m.impact.is_empty() {
+                impact = m.impact_mean;
+                let (s1, c1) = (2.0 * PI * tau).sin_cos();
+                let (mut c, mut s) = (c1, s1);
+                for &(a, b) in &m.impact {
+                    impact += a * c + b * s;
+                    (c, s) = (c * c1 - s * s1, s * c1 + c * s1);
+                }
+            }
+            tt.k[j] = k;
+            tt.e[j] = e;
+            tt.e_dot[j] = e_dot;
+            tt.impact[j] = impact;
+        }
+        if let Some(r) = &self.ring {
+            let nm = r.modes.len();
+            for p in 0..r.angles.len() {
+                let span = p * nm..(p + 1) * nm;
+                r.gradients_into(
+                    p,
+                    t,
+                    &mut tt.ring_g[span.clone()],
+                    &mut tt.ring_dg[span],
+                    &mut tt.scratch,
+                );
+            }
+        }
+    }
+
+    /// [`Dynamics::mesh_state`] with the time-only terms taken from `tt` (evaluated at the
+    /// same time by [`Dynamics::eval_time`]).
+    #[inline]
+    pub fn mesh_state_with(&self, j: usize, tt: &TimeTerms, q: &[f64], v: &[f64]) -> MeshState {
+        let m = &self.meshes[j];
+        let k = tt.k[j];
+        let mut delta = tt.e[j];
+        let mut delta_dot = tt.e_dot[j];
+        for &(i, g) in &m.g {
+            delta += g * q[i];
+            delta_dot += g * v[i];
+        }
+        if let (Some(r), MeshKind::RingPlanet) = (&self.ring, m.kind) {
+            let nm = r.modes.len();
+            let g = &tt.ring_g[m.planet * nm..(m.planet + 1) * nm];
+            let dg = &tt.ring_dg[m.planet * nm..(m.planet + 1) * nm];
+            let qm = &q[r.first..r.first + nm];
+            let vm = &v[r.first..r.first + nm];
+            for k in 0..nm {
+                delta += g[k] * qm[k];
+                delta_dot += g[k] * vm[k] + dg[k] * qm[k];
+            }
+        }
+        let (force, lost) = contact_force(k, m.c, delta, delta_dot, self.backlash);
+        MeshState {
+            delta,
+            delta_dot,
+            k,
+            force,
+            impact: if lost { 0.0 } else { tt.impact[j] },
+            lost,
+        }
+    }
+
+    /// [`Dynamics::accel`] with the time-only terms from `tt`: the hot path of the explicit
+    /// integrator (no allocation, no trigonometry).
+    #[inline]
+    pub fn accel_with(
+        &self,
+        tt: &TimeTerms,
+        q: &[f64],
+        v: &[f64],
+        a: &mut [f64],
+        states: &mut [MeshState],
+    ) {
+        let n = self.n;
+        for i in 0..n {
+            let mut s = self.f_ext[i];
+            for e in self.lin_ptr[i]..self.lin_ptr[i + 1] {
+                let j = self.lin_cols[e];
+                s -= self.lin_k[e] * q[j] + self.lin_c[e] * v[j];
+            }
+            a[i] = s;
+        }
+        for j in 0..self.meshes.len() {
+            let st = self.mesh_state_with(j, tt, q, v);
+            let f = st.force + st.impact;
+            let mesh = &self.meshes[j];
+            for &(i, g) in &mesh.g {
+                a[i] -= f * g;
+            }
+            if let (Some(r), MeshKind::RingPlanet) = (&self.ring, mesh.kind) {
+                let nm = r.modes.len();
+                let g = &tt.ring_g[mesh.planet * nm..(mesh.planet + 1) * nm];
+                for (ak, gk) in a[r.first..r.first + nm].iter_mut().zip(g) {
+                    *ak -= f * gk;
                 }
             }
             states[j] = st;
@@ -412,6 +680,267 @@ pub fn solve_dense(a: &[f64], b: &[f64], n: usize) -> Result<Vec<f64>, SolveErro
     }
     let _ = Par::Seq;
     Ok(out)
+}
+
+/// One mode's part of the start transient: its decay rate σ_k = ζ_k ω_k (1/s) and the initial
+/// size of its free vibration in the three kinds of recorded channel, (relative acceleration
+/// along a line of action (m/s²), mesh deflection (m), rim displacement at the probe (m)), each
+/// the largest over the meshes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModeTransient {
+    /// Decay rate σ_k (1/s).
+    pub decay: f64,
+    /// Initial size per channel kind.
+    pub size: [f64; 3],
+}
+
+/// Complex product of (re, im) pairs.
+#[inline]
+fn cmul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+/// e^{iφ}.
+#[inline]
+fn cis(phi: f64) -> (f64, f64) {
+    let (s, c) = phi.sin_cos();
+    (c, s)
+}
+
+/// Complex Fourier coefficients ĉ_h = (2/N) Σ_s x_s e^{−2πi h s/N}, h = 1..=h_max, of one
+/// sampled period, so x(τ) ≈ x̄ + Σ_h Re(ĉ_h e^{2πi h τ}) (the DFT, twiddles by recurrence).
+fn fourier_lines(x: &[f64], h_max: usize) -> Vec<(f64, f64)> {
+    let nn = x.len();
+    (1..=h_max.min(nn / 2))
+        .map(|h| {
+            let w = cis(-2.0 * PI * h as f64 / nn as f64);
+            let (mut z, mut acc) = ((1.0, 0.0), (0.0, 0.0));
+            for &v in x {
+                acc = (acc.0 + v * z.0, acc.1 + v * z.1);
+                z = cmul(z, w);
+            }
+            (2.0 * acc.0 / nn as f64, 2.0 * acc.1 / nn as f64)
+        })
+        .collect()
+}
+
+/// Mesh-stiffness harmonics used by [`start_transients`] (the PEM tables' lines fall off
+/// fast; higher lines drive the modes far above resonance).
+pub const TRANSIENT_STIFFNESS_HARMONICS: usize = 32;
+
+/// The free vibration the start at the static equilibrium leaves, mode by mode, estimated on
+/// the linear time-invariant system at mean stiffness (gradients at t = 0, modal damping
+/// σ_k = φ_kᵀ C φ_k / 2 as for [`Dynamics::slowest_decay`], gyroscopic terms left out).
+///
+/// The steady response of that system to each harmonic excitation Re(F̂ e^{iωt}) is, in the
+/// mass-normalised modes φ_k (K̄ φ = ω_k² M φ), η_k = Re(φ_kᵀ F̂ e^{iωt} / (ω_k² − ω² + 2iσ_k ω))
+/// (modal superposition, e.g. Craig & Kurdila, *Fundamentals of Structural Dynamics*, 2006,
+/// §10.4). The excitations: the mesh-stiffness variation acting on the mean deflection,
+/// −(k_j(τ_j) − k̄_j) δ̄_j g_j (its DFT lines); the errors along the lines of action,
+/// −(k̄_j + iω c_j) ê_j g_j (body-rotation sinusoids, transmission-error table, mesh-cycle
+/// error); the meshing-impact lines; and for a flexible ring the mean ring–planet force carried
+/// round by the planets, −F̄_rn (G_kn(t) − G_kn(0)) on mode k (order m, at m Ω_c). The start
+/// (q₀, 0) differs from that steady state at t = 0 by (Δη_k, Δη̇_k); the free vibration of mode
+/// k then has amplitude A_k = √(Δη_k² + ((Δη̇_k + σ_k Δη_k)/ω_k)²) and decays as e^{−σ_k t}.
+/// Its initial size in a channel is A_k times the mode's weight there: ω_k² |g_j·φ_k| for the
+/// relative acceleration of mesh j, |g_j·φ_k| for its deflection, the probe's radial
+/// displacement of φ_k for the rim. Rigid-body modes are skipped (as for the slowest decay).
+pub fn start_transients(
+    d: &Dynamics,
+    k_mean: &[f64],
+    lambdas: &[f64],
+    shapes: &[Vec<f64>],
+    sigma: &[f64],
+) -> Result<Vec<ModeTransient>, SolveError> {
+    let n = d.n;
+    let meshes = d.meshes.len();
+    let grads: Vec<Vec<(usize, f64)>> = (0..meshes).map(|j| d.mesh_gradient(j, 0.0)).collect();
+    let kbar: Vec<f64> = d.meshes.iter().map(|m| d.cycles[m.cycle].mean()).collect();
+    let ebar: Vec<f64> = d
+        .meshes
+        .iter()
+        .map(|m| {
+            let e = &d.cycles[m.cycle].e;
+            e.iter().sum::<f64>() / e.len() as f64
+        })
+        .collect();
+    // Mean static state: K̄ q̄ = f_ext − Σ_j (k̄_j ē_j + F̄_imp,j) g_j.
+    let mut f = d.f_ext.clone();
+    for (j, m) in d.meshes.iter().enumerate() {
+        for &(i, g) in &grads[j] {
+            f[i] -= (kbar[j] * ebar[j] + m.impact_mean) * g;
+        }
+    }
+    let qbar = solve_dense(k_mean, &f, n)?;
+    let q0 = d.static_equilibrium()?;
+    let dbar: Vec<f64> = (0..meshes)
+        .map(|j| ebar[j] + grads[j].iter().map(|&(i, g)| g * qbar[i]).sum::<f64>())
+        .collect();
+    // Harmonic excitations: (ω, target, F̂) with target Some(j) for a force F̂ along mesh j's
+    // gradient, None(dof) for a force on one DOF.
+    enum Target {
+        Mesh(usize),
+        Dof(usize),
+    }
+    let mut lines: Vec<(f64, Target, (f64, f64))> = Vec::new();
+    let wm = 2.0 * PI * d.f_mesh;
+    let k_lines: Vec<Vec<(f64, f64)>> = d
+        .cycles
+        .iter()
+        .map(|c| fourier_lines(&c.k, TRANSIENT_STIFFNESS_HARMONICS))
+        .collect();
+    let e_lines: Vec<Vec<(f64, f64)>> = d
+        .cycles
+        .iter()
+        .map(|c| fourier_lines(&c.e, TRANSIENT_STIFFNESS_HARMONICS))
+        .collect();
+    for (j, m) in d.meshes.iter().enumerate() {
+        // τ = f_mesh t − γ: the line h carries e^{−2πi h γ}.
+        let lag = |h: usize| cis(-2.0 * PI * h as f64 * m.lag);
+        for (hi, &kh) in k_lines[m.cycle].iter().enumerate() {
+            let z = cmul(kh, lag(hi + 1));
+            lines.push((
+                wm * (hi + 1) as f64,
+                Target::Mesh(j),
+                (-z.0 * dbar[j], -z.1 * dbar[j]),
+            ));
+        }
+        let mut error_line = |w: f64, e: (f64, f64)| {
+            // −(k̄ + iωc) ê along g_j.
+            let z = cmul((kbar[j], w * m.c), e);
+            lines.push((w, Target::Mesh(j), (-z.0, -z.1)));
+        };
+        for (hi, &eh) in e_lines[m.cycle].iter().enumerate() {
+            error_line(wm * (hi + 1) as f64, cmul(eh, lag(hi + 1)));
+        }
+        for s in &m.sinusoids {
+            // a sin(wt + φ) = Re(−i a e^{iφ} e^{iwt}); for w < 0 use −a sin(|w| t − φ).
+            let (a, w, phi) = if s.w < 0.0 {
+                (-s.a, -s.w, -s.phi)
+            } else {
+                (s.a, s.w, s.phi)
+            };
+            let z = cis(phi);
+            error_line(w, (a * z.1, -a * z.0));
+        }
+        for (hi, (&a, &p)) in m
+            .mesh_error
+            .amplitude
+            .iter()
+            .zip(&m.mesh_error.phase)
+            .enumerate()
+        {
+            let z = cmul(cis(p), lag(hi + 1));
+            error_line(wm * (hi + 1) as f64, (a * z.1, -a * z.0));
+        }
+        for (hi, &(a, b)) in m.impact.iter().enumerate() {
+            // a cos + b sin = Re((a − ib) e^{iθ}), on the left-hand side.
+            let z = cmul((a, -b), lag(hi + 1));
+            lines.push((wm * (hi + 1) as f64, Target::Mesh(j), (-z.0, -z.1)));
+        }
+        if let (Some(r), MeshKind::RingPlanet) = (&d.ring, m.kind) {
+            let f_mean = kbar[j] * dbar[j] + m.impact_mean;
+            for (k, cf) in r.coef.iter().enumerate() {
+                if cf.order == 0 {
+                    continue;
+                }
+                // G = A cos φ + B sin φ = Re((A − iB) e^{iφ}), φ = m(ψ_n − θ_o) + m Ω_c t.
+                let md = &r.modes[k];
+                let m_f = f64::from(md.order);
+                let z = cmul((cf.a, -cf.b), cis(m_f * (r.angles[m.planet] - md.theta_o)));
+                lines.push((
+                    cf.m_omega.abs(),
+                    Target::Dof(r.first + k),
+                    if cf.m_omega < 0.0 {
+                        (-f_mean * z.0, f_mean * z.1)
+                    } else {
+                        (-f_mean * z.0, -f_mean * z.1)
+                    },
+                ));
+            }
+        }
+    }
+    let probe: Vec<f64> = match &d.ring {
+        Some(r) => {
+            let mut w = vec![0.0; n];
+            w[crate::model::lumped::Dofs::RING] = r.measure_angle.cos();
+            w[crate::model::lumped::Dofs::RING + 1] = r.measure_angle.sin();
+            for k in 0..r.modes.len() {
+                w[r.first + k] = r.probe(k);
+            }
+            w
+        }
+        None => Vec::new(),
+    };
+    let mut out = Vec::new();
+    for (k, phi) in shapes.iter().enumerate() {
+        if !sigma[k].is_finite() {
+            continue;
+        }
+        let lam = lambdas[k];
+        let wk = lam.max(0.0).sqrt();
+        let p_mesh: Vec<f64> = grads
+            .iter()
+            .map(|g| g.iter().map(|&(i, gi)| gi * phi[i]).sum())
+            .collect();
+        let (mut eta, mut eta_dot) = (0.0, 0.0);
+        for (w, target, fh) in &lines {
+            let pk = match *target {
+                Target::Mesh(j) => p_mesh[j],
+                Target::Dof(i) => phi[i],
+            };
+            // x = p F̂ / (ω_k² − ω² + 2iσω).
+            let (dr, di) = (lam - w * w, 2.0 * sigma[k] * w);
+            let den = dr * dr + di * di;
+            let x = (
+                (fh.0 * dr + fh.1 * di) * pk / den,
+                (fh.1 * dr - fh.0 * di) * pk / den,
+            );
+            eta += x.0;
+            eta_dot -= w * x.1;
+        }
+        let eta0: f64 = (0..n).map(|i| phi[i] * d.mass[i] * (q0[i] - qbar[i])).sum();
+        let (de, dv) = (eta0 - eta, -eta_dot);
+        let amp = de.hypot((dv + sigma[k] * de) / wk.max(f64::MIN_POSITIVE));
+        let gmax = p_mesh.iter().fold(0.0f64, |s, p| s.max(p.abs()));
+        let rim = probe.iter().zip(phi).map(|(a, b)| a * b).sum::<f64>().abs();
+        out.push(ModeTransient {
+            decay: sigma[k],
+            size: [lam * gmax * amp, gmax * amp, rim * amp],
+        });
+    }
+    Ok(out)
+}
+
+/// Transient length (s) after which every mode's free vibration from the start has decayed to
+/// `decay` times the largest initial free vibration in each channel kind:
+/// t_tr = max over kinds c and modes k of ln(s_kc / (decay · max_k' s_k'c)) / σ_k (0 if none
+/// needs time). With equal sizes this is ln(1/decay) / min_k σ_k, the slowest-mode criterion;
+/// a mode the start hardly excites needs correspondingly less (docs/SOLVER.md, "Transient").
+/// A mode with σ_k ≤ 0 that the start excites, or a non-finite size (an undamped mode driven at
+/// resonance), gives an infinite time (the caller caps it).
+pub fn transient_time(modes: &[ModeTransient], decay: f64) -> f64 {
+    if modes.iter().any(|m| m.size.iter().any(|s| !s.is_finite())) {
+        return f64::INFINITY;
+    }
+    let mut t = 0.0f64;
+    for c in 0..3 {
+        let top = modes.iter().fold(0.0f64, |s, m| s.max(m.size[c]));
+        if top <= 0.0 || !top.is_finite() {
+            continue;
+        }
+        for m in modes {
+            let r = m.size[c] / (decay * top);
+            if r > 1.0 {
+                t = t.max(if m.decay > 0.0 {
+                    r.ln() / m.decay
+                } else {
+                    f64::INFINITY
+                });
+            }
+        }
+    }
+    t
 }
 
 /// Build the dynamic system of `system` with mesh-cycle tables `sun_cycle` and `ring_cycle`.
@@ -619,6 +1148,8 @@ pub fn assemble(
         cos_ar: p.alpha_r.cos(),
         angles: system.planets.angles.clone(),
         measure_angle: system.ring.measure_angle,
+        coef: RingCoupling::coefficients(modes, p.alpha_r.sin(), p.alpha_r.cos(), omega_c),
+        max_order: modes.iter().map(|m| m.order as usize).max().unwrap_or(0),
     });
     let mut d = Dynamics {
         n,
@@ -637,6 +1168,7 @@ pub fn assemble(
         speed_rpm: system.operating.sun_speed_rpm,
         natural_hz: Vec::new(),
         slowest_decay: f64::INFINITY,
+        mode_transients: Vec::new(),
         ring,
         lin_ptr: Vec::new(),
         lin_cols: Vec::new(),
@@ -668,7 +1200,8 @@ pub fn assemble(
         .map(|l| l.max(0.0).sqrt() / (2.0 * PI))
         .collect();
     let mut slowest = f64::INFINITY;
-    for (l, phi) in lambdas.iter().zip(&shapes) {
+    let mut sigma = vec![f64::NAN; n];
+    for (k, (l, phi)) in lambdas.iter().zip(&shapes).enumerate() {
         if l.sqrt() / (2.0 * PI) < modal::RIGID_BODY_HZ {
             continue;
         }
@@ -678,9 +1211,133 @@ pub fn assemble(
                 s += phi[i] * c_full[i * n + j] * phi[j];
             }
         }
+        sigma[k] = 0.5 * s;
         slowest = slowest.min(0.5 * s);
     }
+    d.mode_transients = start_transients(&d, &k_mean, &lambdas, &shapes, &sigma)?;
     d.natural_hz = natural_hz;
     d.slowest_decay = slowest;
     Ok(d)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::samples;
+
+    fn paper(sets: &[(&str, &str)]) -> Dynamics {
+        let sets: Vec<(String, String)> = sets
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        let mut sys =
+            System::from_toml_str_with_sets("paper-l-ring.toml", samples::PAPER_L_RING_TOML, &sets)
+                .unwrap();
+        sys.attach_files(&samples::embedded).unwrap();
+        let (s, r) = crate::post::run::cycle_tables(&sys).unwrap();
+        let modes = crate::post::run::ring_modes(&sys);
+        assemble(&sys, s, r, modes.as_deref()).unwrap()
+    }
+
+    /// SplitMix64 (Steele, Lea & Flood 2014) mapped to [−1, 1).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    /// The cached hot path (`eval_time` + `accel_with`) gives the accelerations and mesh states
+    /// of the direct evaluation (`accel`, one `sin_cos` per term) to round-off, on the flexible
+    /// ring with every time-only term switched on (eccentricities, mesh error, meshing impact,
+    /// backlash) and on states that put meshes in and out of contact.
+    #[test]
+    fn cached_time_terms_equal_the_direct_evaluation() {
+        let d = paper(&[
+            ("ring.model", "\"modal\""),
+            ("errors.sun.eccentricity_um", "10"),
+            ("errors.ring.eccentricity_um", "5"),
+            ("errors.sun_mesh.amplitude_um", "[0.5, 0.2]"),
+            ("mesh.meshing_impact", "true"),
+            ("mesh.backlash_um", "20"),
+        ]);
+        assert!(d.ring.as_ref().is_some_and(|r| r.modes.len() == 20));
+        assert!(d.meshes.iter().any(|m| !m.impact.is_empty()));
+        let q0 = d.static_equilibrium().unwrap();
+        let n = d.n;
+        let m = d.meshes.len();
+        let mut tt = d.time_terms();
+        let mut seed = 7u64;
+        let (mut a0, mut a1) = (vec![0.0; n], vec![0.0; n]);
+        let (mut s0, mut s1) = (vec![MeshState::default(); m], vec![MeshState::default(); m]);
+        let mut lost = 0;
+        for i in 0..200 {
+            let t = 1.234e-4 * i as f64 + 0.37 * uniform(&mut seed).abs();
+            let q: Vec<f64> = q0
+                .iter()
+                .map(|x| x * (1.0 + 2.0 * uniform(&mut seed)))
+                .collect();
+            let v: Vec<f64> = (0..n).map(|_| 1e-3 * uniform(&mut seed)).collect();
+            d.accel(t, &q, &v, &mut a0, &mut s0);
+            d.eval_time(t, &mut tt);
+            d.accel_with(&tt, &q, &v, &mut a1, &mut s1);
+            let scale = a0.iter().fold(0.0f64, |s, x| s.max(x.abs()));
+            for k in 0..n {
+                assert!(
+                    (a0[k] - a1[k]).abs() <= 1e-11 * scale,
+                    "t = {t}, dof {k}: {} vs {}",
+                    a0[k],
+                    a1[k]
+                );
+            }
+            for j in 0..m {
+                assert_eq!(s0[j].lost, s1[j].lost);
+                lost += usize::from(s0[j].lost);
+                for (x, y) in [
+                    (s0[j].delta, s1[j].delta),
+                    (s0[j].force, s1[j].force),
+                    (s0[j].impact, s1[j].impact),
+                    (s0[j].k, s1[j].k),
+                ] {
+                    assert!((x - y).abs() <= 1e-11 * x.abs().max(1e-9), "{x} vs {y}");
+                }
+            }
+        }
+        // The random states exercise both branches of the contact law.
+        assert!(lost > 0 && lost < 200 * m, "{lost} of {} lost", 200 * m);
+    }
+
+    /// The recurrence for cos mθ, sin mθ reproduces the direct gradient of every mode at
+    /// every planet to 1e-13 of the mode's amplitude over many carrier revolutions.
+    #[test]
+    fn ring_gradient_recurrence_matches_sin_cos() {
+        let d = paper(&[("ring.model", "\"modal\"")]);
+        let r = d.ring.as_ref().unwrap();
+        let nm = r.modes.len();
+        let (mut g, mut dg, mut cs) = (
+            vec![0.0; nm],
+            vec![0.0; nm],
+            vec![0.0; 2 * (r.max_order + 1)],
+        );
+        for i in 0..500 {
+            let t = 0.0173 * i as f64;
+            for p in 0..r.angles.len() {
+                r.gradients_into(p, t, &mut g, &mut dg, &mut cs);
+                for k in 0..nm {
+                    let (g0, dg0) = r.gradient(k, p, t);
+                    let md = &r.modes[k];
+                    let amp = md.radial.abs() + md.tangential.abs();
+                    assert!(
+                        (g0 - g[k]).abs() <= 1e-13 * amp,
+                        "mode {k}: {g0} vs {}",
+                        g[k]
+                    );
+                    let damp = amp * f64::from(md.order) * r.omega_c;
+                    assert!((dg0 - dg[k]).abs() <= 1e-13 * damp.max(amp));
+                }
+            }
+        }
+    }
 }

@@ -19,7 +19,7 @@ use faer::{Mat, linalg::solvers::Solve};
 use crate::model::excitation::SolverSettings;
 use crate::model::lumped::MeshKind;
 use crate::model::raw::Scheme;
-use crate::solve::dynamics::{Dynamics, MeshState, SolveError};
+use crate::solve::dynamics::{Dynamics, MeshState, SolveError, TimeTerms};
 
 /// The time grid of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,7 +58,9 @@ pub fn plan(d: &Dynamics, s: &SolverSettings, z_r: u32) -> Result<Plan, SolveErr
     let spm = s.steps_per_mesh_cycle.max(by_modes);
     let dt = t_mesh / spm as f64;
     let t_rev = t_mesh * f64::from(z_r);
-    let t_tr = if d.slowest_decay.is_finite() && d.slowest_decay > 0.0 {
+    let t_tr = if !d.mode_transients.is_empty() {
+        crate::solve::dynamics::transient_time(&d.mode_transients, s.transient_decay)
+    } else if d.slowest_decay.is_finite() && d.slowest_decay > 0.0 {
         (1.0 / s.transient_decay).ln() / d.slowest_decay
     } else {
         0.0
@@ -130,6 +132,8 @@ impl Response {
 
 struct Recorder {
     r: Response,
+    /// Radial rim displacement of each ring mode per unit modal coordinate at the probe.
+    probe: Vec<f64>,
 }
 
 impl Recorder {
@@ -157,6 +161,9 @@ impl Recorder {
                 steps: 0,
                 iterations: 0,
             },
+            probe: d.ring.as_ref().map_or(Vec::new(), |r| {
+                (0..r.modes.len()).map(|k| r.probe(k)).collect()
+            }),
         }
     }
 
@@ -165,11 +172,12 @@ impl Recorder {
         &mut self,
         d: &Dynamics,
         i: usize,
-        t: f64,
+        tt: &TimeTerms,
         q: &[f64],
         a: &[f64],
         states: &[MeshState],
     ) {
+        let t = tt.t;
         let m = self.r.meshes;
         if let Some(r) = &d.ring {
             // Ring body translation (carrier frame) seen radially at the fixed probe angle.
@@ -179,7 +187,7 @@ impl Recorder {
             let nm = r.modes.len();
             for k in 0..nm {
                 let qk = q[r.first + k];
-                w += r.probe(k) * qk;
+                w += self.probe[k] * qk;
                 self.r.modal[i * nm + k] = qk;
             }
             self.r.rim[i] = w;
@@ -190,8 +198,10 @@ impl Recorder {
                 ra += g * a[k];
             }
             if let (Some(r), MeshKind::RingPlanet) = (&d.ring, d.meshes[j].kind) {
-                for k in 0..r.modes.len() {
-                    ra += r.gradient(k, d.meshes[j].planet, t).0 * a[r.first + k];
+                let nm = r.modes.len();
+                let p = d.meshes[j].planet;
+                for k in 0..nm {
+                    ra += tt.ring_g[p * nm + k] * a[r.first + k];
                 }
             }
             self.r.delta[i * m + j] = states[j].delta;
@@ -229,51 +239,145 @@ pub fn integrate(d: &Dynamics, p: &Plan, scheme: Scheme) -> Result<Response, Sol
     }
 }
 
-fn rk4(d: &Dynamics, p: &Plan) -> Result<Response, SolveError> {
-    let n = d.n;
-    let m = d.meshes.len();
-    let mut q = d.static_equilibrium()?;
-    let mut v = vec![0.0; n];
-    let (mut a1, mut a2, mut a3, mut a4) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let (mut qt, mut vt) = (vec![0.0; n], vec![0.0; n]);
-    let (mut v2, mut v3) = (vec![0.0; n], vec![0.0; n]);
-    let mut states = vec![MeshState::default(); m];
-    let mut scratch = vec![MeshState::default(); m];
-    let mut rec = Recorder::new(d, p);
-    let h = p.dt;
-    let total = p.transient_steps + p.steady_steps;
-    for step in 0..total {
-        let t = step as f64 * h;
-        d.accel(t, &q, &v, &mut a1, &mut states);
-        if step >= p.transient_steps {
-            rec.record(d, step - p.transient_steps, t, &q, &a1, &states);
+/// Classical RK4 (Kutta 1901) on (q, v) as a stepper with its workspace: stages at t,
+/// t + h/2 (twice) and t + h. The time-only terms are evaluated once per distinct stage time
+/// ([`TimeTerms`]); the last stage's terms are the next step's first. Everything is allocated
+/// in [`Rk4::new`]: a step allocates nothing (checked with a counting allocator in
+/// `benches/solver.rs`).
+#[derive(Debug, Clone)]
+pub struct Rk4 {
+    /// Step size (s).
+    pub h: f64,
+    /// Steps taken.
+    pub step: usize,
+    /// Displacements (m).
+    pub q: Vec<f64>,
+    /// Velocities (m/s).
+    pub v: Vec<f64>,
+    /// Accelerations at the start of the current step (valid after [`Rk4::start`]).
+    pub a: Vec<f64>,
+    /// Mesh states at the start of the current step (valid after [`Rk4::start`]).
+    pub states: Vec<MeshState>,
+    /// Time-only terms at the start of the current step.
+    pub t_start: TimeTerms,
+    t_mid: TimeTerms,
+    t_end: TimeTerms,
+    a2: Vec<f64>,
+    a3: Vec<f64>,
+    a4: Vec<f64>,
+    qt: Vec<f64>,
+    vt: Vec<f64>,
+    v2: Vec<f64>,
+    v3: Vec<f64>,
+    scratch: Vec<MeshState>,
+}
+
+impl Rk4 {
+    /// A stepper of step `h` at t = 0 from (q, v).
+    pub fn new(d: &Dynamics, h: f64, q: Vec<f64>, v: Vec<f64>) -> Self {
+        let n = d.n;
+        let m = d.meshes.len();
+        Self {
+            h,
+            step: 0,
+            q,
+            v,
+            a: vec![0.0; n],
+            states: vec![MeshState::default(); m],
+            t_start: d.time_terms(),
+            t_mid: d.time_terms(),
+            t_end: d.time_terms(),
+            a2: vec![0.0; n],
+            a3: vec![0.0; n],
+            a4: vec![0.0; n],
+            qt: vec![0.0; n],
+            vt: vec![0.0; n],
+            v2: vec![0.0; n],
+            v3: vec![0.0; n],
+            scratch: vec![MeshState::default(); m],
         }
+    }
+
+    /// First stage of the current step: accelerations and mesh states at t = step h into
+    /// `a`, `states` (what the recorder samples).
+    #[inline]
+    pub fn start(&mut self, d: &Dynamics) {
+        d.accel_with(
+            &self.t_start,
+            &self.q,
+            &self.v,
+            &mut self.a,
+            &mut self.states,
+        );
+    }
+
+    /// The remaining three stages and the update to t + h (call [`Rk4::start`] first).
+    #[inline]
+    pub fn finish(&mut self, d: &Dynamics) {
+        let n = d.n;
+        let h = self.h;
+        let t = self.step as f64 * h;
+        let (q, v, a1) = (&mut self.q, &mut self.v, &self.a);
+        let (qt, vt, v2, v3) = (&mut self.qt, &mut self.vt, &mut self.v2, &mut self.v3);
         for i in 0..n {
             qt[i] = q[i] + 0.5 * h * v[i];
             vt[i] = v[i] + 0.5 * h * a1[i];
         }
-        v2.copy_from_slice(&vt);
-        d.accel(t + 0.5 * h, &qt, &vt, &mut a2, &mut scratch);
+        v2.copy_from_slice(vt);
+        d.eval_time(t + 0.5 * h, &mut self.t_mid);
+        d.accel_with(&self.t_mid, qt, vt, &mut self.a2, &mut self.scratch);
         for i in 0..n {
             qt[i] = q[i] + 0.5 * h * v2[i];
-            vt[i] = v[i] + 0.5 * h * a2[i];
+            vt[i] = v[i] + 0.5 * h * self.a2[i];
         }
-        v3.copy_from_slice(&vt);
-        d.accel(t + 0.5 * h, &qt, &vt, &mut a3, &mut scratch);
+        v3.copy_from_slice(vt);
+        d.accel_with(&self.t_mid, qt, vt, &mut self.a3, &mut self.scratch);
         for i in 0..n {
             qt[i] = q[i] + h * v3[i];
-            vt[i] = v[i] + h * a3[i];
+            vt[i] = v[i] + h * self.a3[i];
         }
-        d.accel(t + h, &qt, &vt, &mut a4, &mut scratch);
+        d.eval_time((self.step + 1) as f64 * h, &mut self.t_end);
+        d.accel_with(&self.t_end, qt, vt, &mut self.a4, &mut self.scratch);
         for i in 0..n {
             q[i] += h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + vt[i]);
-            v[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
+            v[i] += h / 6.0 * (a1[i] + 2.0 * self.a2[i] + 2.0 * self.a3[i] + self.a4[i]);
         }
+        std::mem::swap(&mut self.t_start, &mut self.t_end);
+        self.step += 1;
+    }
+
+    /// One whole step.
+    #[inline]
+    pub fn step(&mut self, d: &Dynamics) {
+        self.start(d);
+        self.finish(d);
+    }
+}
+
+fn rk4(d: &Dynamics, p: &Plan) -> Result<Response, SolveError> {
+    let q = d.static_equilibrium()?;
+    let mut s = Rk4::new(d, p.dt, q, vec![0.0; d.n]);
+    let mut rec = Recorder::new(d, p);
+    let h = p.dt;
+    let total = p.transient_steps + p.steady_steps;
+    for step in 0..total {
+        s.start(d);
+        if step >= p.transient_steps {
+            rec.record(
+                d,
+                step - p.transient_steps,
+                &s.t_start,
+                &s.q,
+                &s.a,
+                &s.states,
+            );
+        }
+        s.finish(d);
         if step % 64 == 63 {
-            check(d, t + h, &q)?;
+            check(d, (step + 1) as f64 * h, &s.q)?;
         }
     }
-    check(d, total as f64 * h, &q)?;
+    check(d, total as f64 * h, &s.q)?;
     rec.r.steps = total;
     rec.r.iterations = total;
     Ok(rec.r)
@@ -293,6 +397,7 @@ fn newmark(d: &Dynamics, p: &Plan) -> Result<Response, SolveError> {
     let mut states = vec![MeshState::default(); m];
     d.accel(0.0, &q, &v, &mut a, &mut states);
     let mut rec = Recorder::new(d, p);
+    let mut tt = d.time_terms();
     let total = p.transient_steps + p.steady_steps;
     let c0 = 1.0 / (BETA * h * h);
     let c1 = GAMMA / (BETA * h);
@@ -305,7 +410,8 @@ fn newmark(d: &Dynamics, p: &Plan) -> Result<Response, SolveError> {
     for step in 0..total {
         let t = step as f64 * h;
         if step >= p.transient_steps {
-            rec.record(d, step - p.transient_steps, t, &q, &a, &states);
+            d.eval_time(t, &mut tt);
+            rec.record(d, step - p.transient_steps, &tt, &q, &a, &states);
         }
         let t1 = t + h;
         qn.copy_from_slice(&q);
