@@ -3,11 +3,12 @@
 //! Layers, each using only those before it (brief §7): [`source`] (input locations) →
 //! [`model`] (geometry, stiffness, lumped assembly; no I/O) → [`solve`] (modal analysis,
 //! integration) → [`post`] (what a run yields) → [`sweep`] (spec, plan, runner, Parquet store)
-//! → [`cli`]. See `docs/ARCHITECTURE.md` and `docs/SWEEPS.md`.
+//! → [`report`] (figures from a dataset) → [`cli`]. See `docs/ARCHITECTURE.md` and `docs/SWEEPS.md`.
 
 pub mod cli;
 pub mod model;
 pub mod post;
+pub mod report;
 pub mod solve;
 pub mod source;
 pub mod sweep;

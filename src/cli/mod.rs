@@ -19,6 +19,7 @@ mod compact;
 mod info;
 mod modes;
 mod plan;
+mod report;
 mod resonances;
 mod simulate;
 mod slurm;
@@ -69,6 +70,8 @@ enum Command {
     Status(status::StatusArgs),
     /// Merge small part files of a dataset without changing any value.
     Compact(compact::CompactArgs),
+    /// Figures (SVG, PNG, CSV) and an index.html from a dataset (docs/REPORT.md).
+    Report(report::ReportArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -124,6 +127,7 @@ pub fn main() -> ExitCode {
         Command::Plan(a) => plan::run(&a),
         Command::Status(a) => status::run(&a),
         Command::Compact(a) => compact::run(&a),
+        Command::Report(a) => report::run(&a),
         Command::Run(a) => match sweep_run::run(&a) {
             Ok(sweep_run::Outcome::Ok) => Ok(()),
             Ok(sweep_run::Outcome::SomeFailed) => return ExitCode::from(3),

@@ -5,6 +5,7 @@ mod common;
 mod info;
 mod modes;
 mod physics;
+mod report;
 mod resonances;
 mod ring;
 mod schema;

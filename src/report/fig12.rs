@@ -1,0 +1,529 @@
+//! The paper's Fig. 12 from a dataset: RMS relative vibration acceleration along the lines of
+//! action versus sun speed, external (sun–planet) and internal (ring–planet) meshes, rigid and
+//! flexible ring, one panel per planet count (and per value of any other varied axis), with
+//! the predicted resonance speeds of both conventions marked; and Table 5 beside ours.
+//!
+//! Owns: [`speed_curves`] (the curves with their peaks and the verdict on every predicted
+//! resonance: reusable for docs/VALIDATION.md), [`figures`], [`table5`].
+
+use std::collections::BTreeMap;
+
+use crate::model::ring::RingModeType;
+use crate::post::resonance::{Resonance, ResonanceKind};
+use crate::sweep::plan::Plan;
+
+use super::data::{Dataset, RunRow};
+use super::peaks::{self, Peak, Verdict};
+use super::plot::{Figure, GREY, Mark, Panel, Pt, Series, Style};
+use super::predict::{self, Predictions};
+
+/// Columns never used to split panels: the x axis and the series key.
+const SPEED_COL: &str = "operating__sun_speed_rpm";
+const RING_COL: &str = "ring__model";
+
+/// A group of runs that differ only in sun speed and ring model: one panel.
+#[derive(Debug, Clone)]
+pub struct PanelGroup {
+    /// Title (`N = 3 planets`, plus other axis values).
+    pub title: String,
+    /// Planet count.
+    pub planets: i64,
+    /// Axis values that define the panel (key path, value), to build its system.
+    pub sets: Vec<(String, toml::Value)>,
+    /// Runs per ring model (`rigid`, `modal`), each ascending in speed.
+    pub by_ring: BTreeMap<String, Vec<RunRow>>,
+    /// The model's predictions for the panel's system (None: not available, see notes).
+    pub predictions: Option<Predictions>,
+}
+
+/// Group the dataset's ok runs into panels (module doc). Predictions are computed when `plan`
+/// is given; failures go to `notes`.
+pub fn panels(ds: &Dataset, plan: Option<&Plan>, notes: &mut Vec<String>) -> Vec<PanelGroup> {
+    let keys: Vec<String> = ds
+        .axis_columns()
+        .into_iter()
+        .filter(|c| c != SPEED_COL && c != RING_COL)
+        .collect();
+    let mut groups: BTreeMap<String, PanelGroup> = BTreeMap::new();
+    for r in ds.runs.iter().filter(|r| r.ok) {
+        let planets = r.f64("planet_count").unwrap_or(f64::NAN) as i64;
+        let mut title = format!("N = {planets} planets");
+        let mut sets = Vec::new();
+        let mut sort_key = format!("{planets:04}");
+        for k in &keys {
+            let cell = r.cells.get(k).cloned().unwrap_or(super::data::Cell::Null);
+            if k != "planets__count" {
+                title.push_str(&format!(", {k} = {}", cell.label()));
+            }
+            sort_key.push_str(&format!("|{}", cell.label()));
+            if let (Some(key), Some(v)) = (ds.axis_key(k), cell.to_toml()) {
+                sets.push((key.to_string(), v));
+            }
+        }
+        let g = groups.entry(sort_key).or_insert_with(|| PanelGroup {
+            title,
+            planets,
+            sets,
+            by_ring: BTreeMap::new(),
+            predictions: None,
+        });
+        g.by_ring
+            .entry(ds.ring_model(r))
+            .or_default()
+            .push(r.clone());
+    }
+    let mut out: Vec<PanelGroup> = groups.into_values().collect();
+    for g in &mut out {
+        for v in g.by_ring.values_mut() {
+            v.sort_by(|a, b| {
+                a.f64("sun_speed_rpm")
+                    .unwrap_or(f64::NAN)
+                    .total_cmp(&b.f64("sun_speed_rpm").unwrap_or(f64::NAN))
+            });
+        }
+        if let Some(plan) = plan {
+            match predict::system_with(plan, &g.sets).and_then(|s| predict::predict(&s, plan)) {
+                Ok(p) => g.predictions = Some(p),
+                Err(e) => notes.push(format!("{}: no predicted resonances ({e})", g.title)),
+            }
+        }
+    }
+    out
+}
+
+/// One speed curve and what it shows at the predicted resonances.
+#[derive(Debug, Clone)]
+pub struct CurveAnalysis {
+    /// Panel title.
+    pub panel: String,
+    /// Planet count.
+    pub planets: i64,
+    /// Ring model (`rigid` / `modal`).
+    pub ring_model: String,
+    /// Mesh: `external` (sun–planet) or `internal` (ring–planet).
+    pub mesh: &'static str,
+    /// Runs column of the ordinate (`rms_rel_acc_sun_mean`, `rms_rel_acc_ring_mean`).
+    pub column: &'static str,
+    /// Run ids, sun speeds (rpm) and values (m/s²), ascending in speed.
+    pub run_ids: Vec<String>,
+    /// Sun speeds (rpm).
+    pub x: Vec<f64>,
+    /// Values (m/s²).
+    pub y: Vec<f64>,
+    /// Peaks ([`peaks::find_peaks`] with the default prominence).
+    pub peaks: Vec<Peak>,
+    /// Verdicts: a flexible curve against the `moving-load` ring-mode resonances, a rigid curve
+    /// against the system-mode resonances (l = 1, twins collapsed), within 3 %.
+    pub verdicts: Vec<Verdict>,
+}
+
+/// The two meshes: (name, runs column, axis label).
+pub const MESHES: [(&str, &str, &str); 2] = [
+    (
+        "external",
+        "rms_rel_acc_sun_mean",
+        "external (sun–planet) mesh",
+    ),
+    (
+        "internal",
+        "rms_rel_acc_ring_mean",
+        "internal (ring–planet) mesh",
+    ),
+];
+
+/// Every speed curve of the dataset with ≥ 3 speeds (module doc).
+pub fn speed_curves(groups: &[PanelGroup]) -> Vec<CurveAnalysis> {
+    let mut out = Vec::new();
+    for g in groups {
+        for (model, runs) in &g.by_ring {
+            for (mesh, col, _) in MESHES {
+                let pts: Vec<(&RunRow, f64, f64)> = runs
+                    .iter()
+                    .filter_map(|r| Some((r, r.f64("sun_speed_rpm")?, r.f64(col)?)))
+                    .filter(|(_, x, y)| x.is_finite() && y.is_finite())
+                    .collect();
+                let mut speeds: Vec<f64> = pts.iter().map(|p| p.1).collect();
+                speeds.dedup();
+                if speeds.len() < 3 {
+                    continue;
+                }
+                let x: Vec<f64> = pts.iter().map(|p| p.1).collect();
+                let y: Vec<f64> = pts.iter().map(|p| p.2).collect();
+                let pk = peaks::find_peaks(&x, &y, peaks::DEFAULT_MIN_REL_PROMINENCE);
+                let predicted: Vec<Resonance> = match &g.predictions {
+                    Some(p) if model == "modal" => predict::dedupe_twins(&p.moving_load),
+                    Some(p) => predict::dedupe_twins(&p.system),
+                    None => Vec::new(),
+                };
+                let verdicts = peaks::classify(&x, &pk, &predicted, peaks::DEFAULT_TOLERANCE);
+                out.push(CurveAnalysis {
+                    panel: g.title.clone(),
+                    planets: g.planets,
+                    ring_model: model.clone(),
+                    mesh,
+                    column: col,
+                    run_ids: pts.iter().map(|p| p.0.run_id.clone()).collect(),
+                    x,
+                    y,
+                    peaks: pk,
+                    verdicts,
+                });
+            }
+        }
+    }
+    out
+}
+
+fn ring_label(model: &str) -> String {
+    match model {
+        "modal" => "flexible ring (modal)".into(),
+        "rigid" => "rigid ring".into(),
+        other => format!("ring {other}"),
+    }
+}
+
+fn sign_str(s: i32) -> &'static str {
+    match s.signum() {
+        1 => "+",
+        -1 => "−",
+        _ => "",
+    }
+}
+
+/// The resonance marks of a panel within [lo, hi] rpm.
+pub fn marks(p: &Predictions, lo: f64, hi: f64) -> Vec<Mark> {
+    let mut out = Vec::new();
+    let inside = |r: &Resonance| r.sun_speed_rpm >= lo && r.sun_speed_rpm <= hi;
+    for r in predict::dedupe_twins(&p.paper).iter().filter(|r| inside(r)) {
+        out.push(Mark {
+            x: r.sun_speed_rpm,
+            src: format!("model:paper:{}:l{}", r.mode, r.harmonic),
+            label: predict::short_label(&r.mode),
+            class: "paper: f_mesh = f_mode".into(),
+            color: 1,
+            dashed: true,
+        });
+    }
+    for r in predict::dedupe_twins(&p.moving_load)
+        .iter()
+        .filter(|r| inside(r))
+    {
+        out.push(Mark {
+            x: r.sun_speed_rpm,
+            src: format!("model:moving-load:{}:l{}:s{}", r.mode, r.harmonic, r.sign),
+            label: format!("{}{}", predict::short_label(&r.mode), sign_str(r.sign)),
+            class: if r.excitable {
+                "moving-load (z_r ± m) f_c = f_mode, excitable".into()
+            } else {
+                "moving-load, not excitable".into()
+            },
+            color: if r.excitable { 3 } else { GREY },
+            dashed: false,
+        });
+    }
+    for r in p.system.iter().filter(|r| inside(r) && r.excitable) {
+        out.push(Mark {
+            x: r.sun_speed_rpm,
+            src: format!("model:system:{}:l{}", r.mode, r.harmonic),
+            label: r.mode.clone(),
+            class: "system mode f_mesh = f_n, excitable".into(),
+            color: 2,
+            dashed: true,
+        });
+    }
+    out
+}
+
+/// Fig. 12 (a) external and (b) internal mesh: one figure per mesh, one panel per group.
+pub fn figures(groups: &[PanelGroup]) -> Vec<Figure> {
+    let mut figs = Vec::new();
+    for (mesh, col, what) in MESHES {
+        let mut panels = Vec::new();
+        for g in groups {
+            let mut series = Vec::new();
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            for (i, (model, runs)) in g.by_ring.iter().enumerate() {
+                let pts: Vec<Pt> = runs
+                    .iter()
+                    .filter_map(|r| {
+                        let x = r.f64("sun_speed_rpm")?;
+                        let y = r.f64(col)?;
+                        (x.is_finite() && y.is_finite()).then(|| {
+                            Pt::new(&r.run_id, "runs:sun_speed_rpm", x, format!("runs:{col}"), y)
+                        })
+                    })
+                    .collect();
+                if pts.len() < 3 {
+                    continue;
+                }
+                for q in &pts {
+                    lo = lo.min(q.x);
+                    hi = hi.max(q.x);
+                }
+                let color = match model.as_str() {
+                    "modal" => 3,
+                    "rigid" => 0,
+                    _ => 4 + i,
+                };
+                series.push(Series::new(ring_label(model), color, Style::Line, pts));
+            }
+            if series.is_empty() {
+                continue;
+            }
+            let marks = g
+                .predictions
+                .as_ref()
+                .map(|p| marks(p, lo, hi))
+                .unwrap_or_default();
+            panels.push(Panel {
+                title: g.title.clone(),
+                x_label: "sun speed n_sun (rpm)".into(),
+                y_label: format!("RMS relative acceleration, {what} (m/s²)"),
+                series,
+                marks,
+                y_from_zero: true,
+                ..Panel::default()
+            });
+        }
+        if panels.is_empty() {
+            continue;
+        }
+        figs.push(Figure {
+            name: format!("fig12-{mesh}"),
+            title: format!(
+                "RMS relative vibration acceleration along the line of action, {what} (cf. paper Fig. 12{})",
+                if mesh == "external" { "a" } else { "b" }
+            ),
+            panels,
+            cols: 1,
+            panel_size: (1200, 430),
+        });
+    }
+    figs
+}
+
+/// One row of the paper's Table 5 (benchmarks.md §1.4): fluctuation amplitude of the rim radial
+/// displacement at each resonance speed, 3 / 4 / 5 planets. The paper's values are relative
+/// (printed as mm).
+#[derive(Debug, Clone, Copy)]
+pub struct Table5Row {
+    /// Row label as in the paper.
+    pub label: &'static str,
+    /// Mode type.
+    pub kind: RingModeType,
+    /// Nodal-diameter order (None: match by type alone).
+    pub order: Option<u32>,
+    /// The paper's resonance speed (rpm).
+    pub paper_rpm: f64,
+    /// The paper's amplitudes for N = 3, 4, 5.
+    pub paper: [f64; 3],
+}
+
+/// The paper's Table 5, as transcribed in benchmarks.md §1.4.
+pub const TABLE5: [Table5Row; 9] = [
+    Table5Row {
+        label: "1ND",
+        kind: RingModeType::NodalDiameter,
+        order: Some(1),
+        paper_rpm: 2249.24,
+        paper: [1.8892, 1.5538, 1.1610],
+    },
+    Table5Row {
+        label: "2ND",
+        kind: RingModeType::NodalDiameter,
+        order: Some(2),
+        paper_rpm: 1397.86,
+        paper: [1.8083, 1.5200, 1.1600],
+    },
+    Table5Row {
+        label: "3ND",
+        kind: RingModeType::NodalDiameter,
+        order: Some(3),
+        paper_rpm: 1045.73,
+        paper: [4.5142, 1.2537, 0.8600],
+    },
+    Table5Row {
+        label: "4ND",
+        kind: RingModeType::NodalDiameter,
+        order: Some(4),
+        paper_rpm: 1203.25,
+        paper: [0.8658, 3.3312, 0.2585],
+    },
+    Table5Row {
+        label: "5ND",
+        kind: RingModeType::NodalDiameter,
+        order: Some(5),
+        paper_rpm: 1752.59,
+        paper: [1.3250, 0.3919, 2.5865],
+    },
+    Table5Row {
+        label: "NC up",
+        kind: RingModeType::NodalCircleUp,
+        order: None,
+        paper_rpm: 3352.54,
+        paper: [1.8442, 1.7662, 1.5120],
+    },
+    Table5Row {
+        label: "NC down",
+        kind: RingModeType::NodalCircleDown,
+        order: None,
+        paper_rpm: 3627.19,
+        paper: [1.642, 1.4181, 1.3210],
+    },
+    Table5Row {
+        label: "coupling 1",
+        kind: RingModeType::Coupling1,
+        order: None,
+        paper_rpm: 3575.67,
+        paper: [0.8283, 0.7688, 0.6340],
+    },
+    Table5Row {
+        label: "coupling 2",
+        kind: RingModeType::Coupling2,
+        order: None,
+        paper_rpm: 4160.78,
+        paper: [2.3667, 2.0844, 1.7485],
+    },
+];
+
+/// Our value of one Table 5 cell.
+#[derive(Debug, Clone)]
+pub struct Table5Cell {
+    /// Planet count.
+    pub planets: i64,
+    /// Row.
+    pub row: usize,
+    /// Resonance speed used (rpm): ours (paper convention) or the paper's when the model is
+    /// unavailable.
+    pub target_rpm: f64,
+    /// Where `target_rpm` comes from (`model:paper:3ND-a:l1` or `paper:table5`).
+    pub target_src: String,
+    /// The run nearest the target speed within 3 %: run id, its speed, rim_fluct_p2p (m).
+    pub run: Option<(String, f64, f64)>,
+}
+
+/// Table 5 cells from the flexible runs of each panel group.
+pub fn table5(groups: &[PanelGroup]) -> Vec<(String, Vec<Table5Cell>)> {
+    let mut out = Vec::new();
+    for g in groups {
+        let Some(runs) = g.by_ring.get("modal") else {
+            continue;
+        };
+        let mut cells = Vec::new();
+        for (i, row) in TABLE5.iter().enumerate() {
+            let ours = g.predictions.as_ref().and_then(|p| {
+                predict::dedupe_twins(&p.paper).into_iter().find(|r| {
+                    r.kind == ResonanceKind::Ring(row.kind)
+                        && row.order.is_none_or(|m| r.order == Some(m))
+                })
+            });
+            let (target_rpm, target_src) = match &ours {
+                Some(r) => (
+                    r.sun_speed_rpm,
+                    format!("model:paper:{}:l{}", r.mode, r.harmonic),
+                ),
+                None => (row.paper_rpm, "paper:table5".into()),
+            };
+            let run = runs
+                .iter()
+                .filter_map(|r| {
+                    let s = r.f64("sun_speed_rpm")?;
+                    let v = r.f64("rim_fluct_p2p")?;
+                    (((s - target_rpm) / target_rpm).abs() <= peaks::DEFAULT_TOLERANCE)
+                        .then(|| (r.run_id.clone(), s, v))
+                })
+                .min_by(|a, b| {
+                    (a.1 - target_rpm)
+                        .abs()
+                        .total_cmp(&(b.1 - target_rpm).abs())
+                });
+            cells.push(Table5Cell {
+                planets: g.planets,
+                row: i,
+                target_rpm,
+                target_src,
+                run,
+            });
+        }
+        if cells.iter().any(|c| c.run.is_some()) {
+            out.push((g.title.clone(), cells));
+        }
+    }
+    out
+}
+
+/// The Table 5 figure: the paper's values (left) and ours (right), one series per planet count.
+pub fn table5_figure(t: &[(String, Vec<Table5Cell>)]) -> Option<Figure> {
+    if t.is_empty() {
+        return None;
+    }
+    let cats: Vec<String> = TABLE5.iter().map(|r| r.label.to_string()).collect();
+    let mut paper_series = Vec::new();
+    let mut our_series = Vec::new();
+    let mut shown: Vec<i64> = Vec::new();
+    for (k, (title, cells)) in t.iter().enumerate() {
+        let n = cells[0].planets;
+        if (3..=5).contains(&n) && !shown.contains(&n) {
+            shown.push(n);
+            let pts = TABLE5
+                .iter()
+                .enumerate()
+                .map(|(i, r)| {
+                    Pt::new(
+                        "",
+                        format!("category:{}", r.label),
+                        i as f64,
+                        format!("paper:table5:{}:N{n}", r.label),
+                        r.paper[(n - 3) as usize],
+                    )
+                })
+                .collect();
+            paper_series.push(Series::new(
+                format!("N = {n} (paper)"),
+                k,
+                Style::LinePoints,
+                pts,
+            ));
+        }
+        let pts: Vec<Pt> = cells
+            .iter()
+            .filter_map(|c| {
+                let (id, _, v) = c.run.as_ref()?;
+                Some(Pt::new(
+                    id,
+                    format!("category:{}", TABLE5[c.row].label),
+                    c.row as f64,
+                    "runs:rim_fluct_p2p*1000",
+                    v * 1000.0,
+                ))
+            })
+            .collect();
+        our_series.push(Series::new(title.clone(), k, Style::LinePoints, pts));
+    }
+    Some(Figure {
+        name: "table5-rim-fluctuation".into(),
+        title: "Rim fluctuation amplitude at the resonance speeds (paper Table 5 / Fig. 11)".into(),
+        panels: vec![
+            Panel {
+                title: "paper, Table 5 (relative; printed as mm)".into(),
+                x_label: "resonance".into(),
+                y_label: "fluctuation amplitude (paper's unit)".into(),
+                series: paper_series,
+                y_from_zero: true,
+                categories: cats.clone(),
+                ..Panel::default()
+            },
+            Panel {
+                title: "gearsweep: rim_fluct_p2p of the run nearest each speed (within 3 %)".into(),
+                x_label: "resonance".into(),
+                y_label: "rim fluctuation, peak-to-peak (mm)".into(),
+                series: our_series,
+                y_from_zero: true,
+                categories: cats,
+                ..Panel::default()
+            },
+        ],
+        cols: 2,
+        panel_size: (700, 460),
+    })
+}

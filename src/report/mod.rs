@@ -1,0 +1,526 @@
+//! `gearsweep report`: figures (SVG, PNG and the CSV of the points drawn) and an `index.html`
+//! drawn from a dataset (brief §5, issue 6; docs/REPORT.md).
+//!
+//! Owns: [`generate`] and [`ReportError`]; the figures live in [`fig12`] (Fig. 12, Table 5),
+//! [`runfig`] (one run: Figs. 4–5, 8–10), [`campbell`], and here (tolerance distributions);
+//! [`peaks`] is the reusable peak finder and resonance classification; [`predict`] re-plans the
+//! frozen sweep and computes the model's predictions; [`data`] reads the Parquet tables;
+//! [`plot`] draws.
+//!
+//! Layer: uses `model`, `solve`, `post` and `sweep` (the store's scan and part reader, the plan
+//! to re-simulate a run); nothing below uses it.
+
+pub mod campbell;
+pub mod data;
+pub mod fig12;
+pub mod peaks;
+pub mod plot;
+pub mod predict;
+pub mod runfig;
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use data::Dataset;
+use plot::{Figure, Panel, Pt, Series, Style};
+
+/// Errors of the report.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    /// The folder is not a gearsweep dataset (bad input).
+    #[error("{path} is not a gearsweep dataset: {why}")]
+    NotADataset {
+        /// Folder.
+        path: String,
+        /// Why.
+        why: String,
+    },
+    /// `--run` names no run, or several (bad input).
+    #[error("{0}")]
+    BadRun(String),
+    /// A Parquet part could not be read.
+    #[error("{path}: {msg}")]
+    Read {
+        /// File.
+        path: String,
+        /// Message.
+        msg: String,
+    },
+    /// Drawing a figure failed.
+    #[error("{path}: drawing failed: {msg}")]
+    Plot {
+        /// File.
+        path: String,
+        /// Message.
+        msg: String,
+    },
+    /// Writing an output file failed.
+    #[error("{path}: {msg}")]
+    Write {
+        /// File.
+        path: String,
+        /// Message.
+        msg: String,
+    },
+}
+
+impl ReportError {
+    /// Whether the error is the user's input (exit status 2) rather than the engine's (1).
+    pub fn is_input(&self) -> bool {
+        matches!(self, Self::NotADataset { .. } | Self::BadRun(_))
+    }
+}
+
+/// Options of [`generate`].
+#[derive(Debug, Clone, Default)]
+pub struct Options {
+    /// Output folder (default `DIR/report`).
+    pub out: Option<PathBuf>,
+    /// Run for the single-run figures (id or unique prefix).
+    pub run: Option<String>,
+    /// Folder the frozen sweep's `system` path is relative to (default: the folder of the sweep
+    /// file the dataset was created from, as its frozen copy records).
+    pub sweep_dir: Option<PathBuf>,
+}
+
+/// What [`generate`] wrote.
+#[derive(Debug, Clone)]
+pub struct Summary {
+    /// Output folder.
+    pub out: PathBuf,
+    /// Figure names written (each as .svg, .png, .csv).
+    pub figures: Vec<String>,
+    /// Notes (figures skipped and why, how the run's series were obtained).
+    pub notes: Vec<String>,
+    /// The run of the single-run figures.
+    pub run_id: Option<String>,
+}
+
+/// One section of the page.
+struct Section {
+    title: String,
+    text: String,
+    figures: Vec<String>,
+    html: String,
+    notes: Vec<String>,
+}
+
+impl Section {
+    fn new(title: &str, text: &str) -> Self {
+        Self {
+            title: title.into(),
+            text: text.into(),
+            figures: Vec::new(),
+            html: String::new(),
+            notes: Vec::new(),
+        }
+    }
+}
+
+fn html_escape(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+        .replace('"', "&quot;")
+}
+
+/// Write the report of the dataset in `dir`.
+pub fn generate(dir: &Path, opts: &Options) -> Result<Summary, ReportError> {
+    let ds = Dataset::open(dir)?;
+    let chosen = runfig::choose_run(&ds, opts.run.as_deref())?;
+    let out = opts.out.clone().unwrap_or_else(|| dir.join("report"));
+    std::fs::create_dir_all(&out).map_err(|e| ReportError::Write {
+        path: out.display().to_string(),
+        msg: e.to_string(),
+    })?;
+    let mut all_notes = Vec::new();
+    let plan = match predict::locate_plan(&ds, opts.sweep_dir.as_deref()) {
+        Ok(p) => Some(p),
+        Err(e) => {
+            all_notes.push(format!(
+                "no model predictions (resonance marks, Campbell diagram, re-simulation): {e}"
+            ));
+            None
+        }
+    };
+    let mut sections = Vec::new();
+    let mut figures: Vec<Figure> = Vec::new();
+    let mut written = Vec::new();
+    fn emit(sec: &mut Section, figs: Vec<Figure>, figures: &mut Vec<Figure>) {
+        for f in figs {
+            sec.figures.push(f.name.clone());
+            figures.push(f);
+        }
+    }
+
+    // (a) Fig. 12 and (b) Table 5.
+    let mut grp_notes = Vec::new();
+    let groups = fig12::panels(&ds, plan.as_ref(), &mut grp_notes);
+    let mut s12 = Section::new(
+        "RMS relative acceleration versus sun speed (paper Fig. 12)",
+        "RMS of the relative vibration acceleration along the line of action (mean over the \
+         planets, columns rms_rel_acc_sun_mean and rms_rel_acc_ring_mean), rigid and flexible \
+         ring, one panel per planet count. Vertical lines: predicted resonance speeds, l = 1 — \
+         paper convention f_mesh = f_mode with the free-ring frequencies (dashed orange), \
+         moving-load convention (z_r ± m) f_carrier = f_mode with the coupled frequencies (red: \
+         excitable by the selection rule, grey: not), excitable system modes f_mesh = f_n \
+         (dashed green). docs/RING.md §2.",
+    );
+    s12.notes = grp_notes;
+    let f12 = fig12::figures(&groups);
+    if f12.is_empty() {
+        s12.notes.push(
+            "skipped: no planet count has ok runs at three or more sun speeds (a speed sweep is \
+             needed; e.g. sweeps/quick.toml, sweeps/paper-fig12.toml)"
+                .into(),
+        );
+    } else if !groups.iter().any(|g| g.by_ring.contains_key("modal")) {
+        s12.notes
+            .push("the dataset has no flexible-ring runs: rigid curves only".into());
+    }
+    emit(&mut s12, f12, &mut figures);
+    let curves = fig12::speed_curves(&groups);
+    s12.html = verdict_tables(&curves);
+    sections.push(s12);
+
+    let mut s5 = Section::new(
+        "Rim fluctuation at the resonance speeds beside the paper's Table 5",
+        "rim_fluct_p2p (peak-to-peak rim radial displacement at the probe after removing the \
+         quasi-static planet-pass part) of the flexible-ring run nearest each resonance speed \
+         (paper convention, our map; within 3 %), beside the paper's Table 5 (benchmarks.md §1.4; \
+         its values are relative). Compare patterns, not magnitudes (docs/RING.md §5).",
+    );
+    let t5 = fig12::table5(&groups);
+    match fig12::table5_figure(&t5) {
+        Some(f) => {
+            s5.html = table5_html(&t5);
+            emit(&mut s5, vec![f], &mut figures);
+        }
+        None => s5.notes.push(
+            "skipped: no flexible-ring run lies within 3 % of a Table 5 resonance speed (run \
+             sweeps/paper-table5.toml)"
+                .into(),
+        ),
+    }
+    sections.push(s5);
+
+    // (c) One run.
+    let mut sr = Section::new(
+        "One run: rim displacement and mesh forces (paper Figs. 4–5, 8–10)",
+        "The run chosen with --run, else the flexible-ring run with the largest rim_fluct_p2p \
+         (else the run with the largest rms_rel_acc_ring_mean). Envelope: largest and smallest \
+         sample of each mesh cycle. Spectrum marks: f_mesh and f_mesh ± m f_carrier for the ring \
+         orders m that the selection rule lets the first mesh harmonic drive.",
+    );
+    let mut run_id = None;
+    match chosen {
+        None => sr.notes.push("skipped: the dataset has no ok run".into()),
+        Some(run) => {
+            run_id = Some(run.run_id.clone());
+            let g = groups
+                .iter()
+                .find(|g| g.by_ring.values().flatten().any(|r| r.run_id == run.run_id));
+            let pred = g.and_then(|g| g.predictions.as_ref());
+            sr.text.push_str(&format!(
+                " This report: run {} (grid index {}).",
+                run.run_id, run.grid_index
+            ));
+            match runfig::signals(&ds, run, plan.as_ref()) {
+                Ok(sig) => {
+                    sr.notes.push(sig.note.clone());
+                    let figs = runfig::figures(run, &sig, pred, &mut sr.notes);
+                    emit(&mut sr, figs, &mut figures);
+                }
+                Err(e) => sr.notes.push(format!("skipped: {e}")),
+            }
+        }
+    }
+    sections.push(sr);
+
+    // (d) Campbell.
+    let mut sc = Section::new(
+        "Campbell diagram",
+        "Ring-mode frequencies (free ring: solid; coupled to the planetary set at mean mesh \
+         stiffness: dashed), lumped system modes (grey dashed), excitation lines l·f_mesh and \
+         (z_r ± m) f_carrier (red where the selection rule lets them drive order m). Dots: the \
+         moving-load resonances. The modal analysis is at Ω_c = 0, so mode lines are \
+         horizontal.",
+    );
+    let x_max = ds
+        .runs
+        .iter()
+        .filter_map(|r| r.f64("sun_speed_rpm"))
+        .fold(0.0, f64::max)
+        * 1.05;
+    let mut cgroups: Vec<fig12::PanelGroup> = Vec::new();
+    for g in &groups {
+        if !cgroups.iter().any(|c| c.title == g.title) && cgroups.len() < 6 {
+            cgroups.push(g.clone());
+        }
+    }
+    match campbell::figure(&cgroups, x_max) {
+        Some(f) => emit(&mut sc, vec![f], &mut figures),
+        None => sc
+            .notes
+            .push("skipped: no model predictions for this dataset (see the notes above)".into()),
+    }
+    sections.push(sc);
+
+    // (e) Tolerance distributions.
+    let mut st = Section::new(
+        "Tolerance study: dynamic load factor and load sharing",
+        "Empirical cumulative distributions over the sampled runs of the dynamic load factor \
+         (max dynamic / static mesh force) and of the largest load-sharing coefficient over the \
+         planets, per planet count and ring model.",
+    );
+    if ds.is_random() {
+        match tolerance_figure(&ds) {
+            Some(f) => emit(&mut st, vec![f], &mut figures),
+            None => st.notes.push("skipped: no ok runs".into()),
+        }
+    } else {
+        st.notes.push(
+            "skipped: not a tolerance sweep (no [random] table in the frozen sweep; see \
+             sweeps/tolerance.toml)"
+                .into(),
+        );
+    }
+    sections.push(st);
+
+    for f in &figures {
+        plot::write_figure(&out, f)?;
+        written.push(f.name.clone());
+    }
+    let page = index_html(&ds, &sections, &all_notes);
+    let ip = out.join("index.html");
+    std::fs::write(&ip, page).map_err(|e| ReportError::Write {
+        path: ip.display().to_string(),
+        msg: e.to_string(),
+    })?;
+    for s in &sections {
+        all_notes.extend(s.notes.iter().map(|n| format!("{}: {n}", s.title)));
+    }
+    Ok(Summary {
+        out,
+        figures: written,
+        notes: all_notes,
+        run_id,
+    })
+}
+
+/// The tolerance figure: ECDFs of the dynamic factors and the largest load-sharing coefficients.
+fn tolerance_figure(ds: &Dataset) -> Option<Figure> {
+    let mut groups: BTreeMap<(i64, String), Vec<&data::RunRow>> = BTreeMap::new();
+    for r in ds.runs.iter().filter(|r| r.ok) {
+        let n = r.f64("planet_count").unwrap_or(f64::NAN) as i64;
+        groups.entry((n, ds.ring_model(r))).or_default().push(r);
+    }
+    if groups.is_empty() {
+        return None;
+    }
+    let panel = |cols: [(&str, &str); 2], x_label: &str, title: &str| {
+        let mut series = Vec::new();
+        for (gi, ((n, model), runs)) in groups.iter().enumerate() {
+            for (ci, (col, what)) in cols.iter().enumerate() {
+                let mut v: Vec<(&str, f64)> = runs
+                    .iter()
+                    .filter_map(|r| {
+                        r.f64(col)
+                            .filter(|x| x.is_finite())
+                            .map(|x| (r.run_id.as_str(), x))
+                    })
+                    .collect();
+                v.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(b.0)));
+                let count = v.len() as f64;
+                let pts = v
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (id, x))| {
+                        Pt::new(
+                            id,
+                            format!("runs:{col}"),
+                            *x,
+                            "ecdf",
+                            (i + 1) as f64 / count,
+                        )
+                    })
+                    .collect();
+                series.push(Series::new(
+                    format!("{what}, N = {n}, {model} ring"),
+                    gi * 2 + ci,
+                    Style::Step,
+                    pts,
+                ));
+            }
+        }
+        Panel {
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: "cumulative fraction of runs (1)".into(),
+            series,
+            y_range: Some((0.0, 1.05)),
+            ..Panel::default()
+        }
+    };
+    Some(Figure {
+        name: "tolerance".into(),
+        title: "Tolerance study: distributions over the sampled errors".into(),
+        panels: vec![
+            panel(
+                [
+                    ("dynamic_factor_sun", "sun–planet"),
+                    ("dynamic_factor_ring", "ring–planet"),
+                ],
+                "dynamic load factor, max dynamic / static mesh force (1)",
+                "dynamic load factor",
+            ),
+            panel(
+                [
+                    ("load_sharing_sun_max", "sun–planet"),
+                    ("load_sharing_ring_max", "ring–planet"),
+                ],
+                "largest load-sharing coefficient N max F_n / max ΣF (1)",
+                "load-sharing coefficient",
+            ),
+        ],
+        cols: 2,
+        panel_size: (700, 460),
+    })
+}
+
+fn verdict_tables(curves: &[fig12::CurveAnalysis]) -> String {
+    let mut h = String::new();
+    for c in curves.iter().filter(|c| !c.verdicts.is_empty()) {
+        let what = if c.ring_model == "modal" {
+            "moving-load ring-mode resonances (l = 1)"
+        } else {
+            "system-mode resonances (l = 1)"
+        };
+        let _ = write!(
+            h,
+            "<h3>{}, {} ring, {} mesh: peaks near the {what}</h3>\n<table><tr><th>mode</th>\
+             <th>sign</th><th>predicted (rpm)</th><th>excitable</th><th>peak (rpm)</th>\
+             <th>difference</th><th>why no peak</th></tr>\n",
+            html_escape(&c.panel),
+            html_escape(&c.ring_model),
+            c.mesh
+        );
+        for v in &c.verdicts {
+            let r = &v.resonance;
+            let (peak, diff, why) = match &v.outcome {
+                Ok((p, d)) => (
+                    format!("{}", p.x),
+                    format!("{:+.2} %", d * 100.0),
+                    String::new(),
+                ),
+                Err(e) => (String::new(), String::new(), e.describe()),
+            };
+            let _ = writeln!(
+                h,
+                "<tr><td>{}</td><td>{}</td><td>{:.1}</td><td>{}</td><td>{peak}</td><td>{diff}</td><td>{}</td></tr>",
+                html_escape(&r.mode),
+                r.sign,
+                r.sun_speed_rpm,
+                if r.excitable { "yes" } else { "no" },
+                html_escape(&why)
+            );
+        }
+        h.push_str("</table>\n");
+    }
+    h
+}
+
+fn table5_html(t: &[(String, Vec<fig12::Table5Cell>)]) -> String {
+    let mut h = String::from("<table><tr><th>resonance</th>");
+    for (title, cells) in t {
+        let n = cells[0].planets;
+        let _ = write!(
+            h,
+            "<th>paper N = {n}</th><th>ours: {} (mm)</th><th>run speed (rpm)</th>",
+            html_escape(title)
+        );
+    }
+    h.push_str("</tr>\n");
+    for (i, row) in fig12::TABLE5.iter().enumerate() {
+        let _ = write!(
+            h,
+            "<tr><td>{} ({:.2} rpm)</td>",
+            row.label, t[0].1[i].target_rpm
+        );
+        for (_, cells) in t {
+            let n = cells[0].planets;
+            let paper = if (3..=5).contains(&n) {
+                format!("{}", row.paper[(n - 3) as usize])
+            } else {
+                "–".into()
+            };
+            let (ours, sp) = match &cells[i].run {
+                Some((_, s, v)) => (format!("{:.4}", v * 1000.0), format!("{s}")),
+                None => ("–".into(), "–".into()),
+            };
+            let _ = write!(h, "<td>{paper}</td><td>{ours}</td><td>{sp}</td>");
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+    h
+}
+
+fn index_html(ds: &Dataset, sections: &[Section], notes: &[String]) -> String {
+    let m = &ds.manifest;
+    let ok = ds.runs.iter().filter(|r| r.ok).count();
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">\
+         <title>gearsweep report: {name}</title>\n<style>body{{font-family:sans-serif;\
+         max-width:1260px;margin:1em auto;padding:0 1em;line-height:1.4}}img{{max-width:100%;\
+         border:1px solid #ccc}}table{{border-collapse:collapse;margin:.5em 0}}td,th{{border:1px \
+         solid #bbb;padding:2px 6px;font-size:90%}}.note{{color:#8a4b00}}</style></head><body>\n\
+         <h1>gearsweep report: {name}</h1>\n<p>Dataset <code>{root}</code>: sweep \
+         <code>{name}</code>, spec hash <code>{hash}</code>, {done} of {total} runs committed, \
+         {ok} ok. Engine {eng}, model version {model}. Every figure has an SVG, a PNG and a CSV \
+         of exactly the points drawn (columns and sources: docs/REPORT.md).</p>\n",
+        name = html_escape(&m.name),
+        root = html_escape(&ds.root.display().to_string()),
+        hash = m.spec_hash,
+        done = ds.runs.len(),
+        total = m.total,
+        eng = html_escape(&m.engine_version),
+        model = html_escape(&m.model_version),
+    );
+    if !notes.is_empty() {
+        h.push_str("<ul>");
+        for n in notes {
+            let _ = write!(h, "<li class=\"note\">{}</li>", html_escape(n));
+        }
+        h.push_str("</ul>\n");
+    }
+    for s in sections {
+        let _ = write!(
+            h,
+            "<h2>{}</h2>\n<p>{}</p>\n",
+            html_escape(&s.title),
+            html_escape(&s.text)
+        );
+        if !s.notes.is_empty() {
+            h.push_str("<ul>");
+            for n in &s.notes {
+                let _ = write!(h, "<li class=\"note\">{}</li>", html_escape(n));
+            }
+            h.push_str("</ul>\n");
+        }
+        for f in &s.figures {
+            let _ = writeln!(
+                h,
+                "<figure><a href=\"{f}.svg\"><img src=\"{f}.svg\" alt=\"{f}\"></a>\
+                 <figcaption><a href=\"{f}.svg\">{f}.svg</a> · <a href=\"{f}.png\">{f}.png</a> · \
+                 <a href=\"{f}.csv\">{f}.csv</a></figcaption></figure>"
+            );
+        }
+        h.push_str(&s.html);
+    }
+    h.push_str("</body></html>\n");
+    h
+}

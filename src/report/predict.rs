@@ -1,0 +1,234 @@
+//! What the model predicts for the systems of a dataset: the sweep re-planned from its frozen
+//! spec, the system of any group of runs, the resonance map in both conventions (docs/RING.md
+//! §2, `src/post/resonance.rs`) and the frequencies of the Campbell diagram.
+//!
+//! Owns: [`locate_plan`] (the frozen `sweep.toml` + the folder its `system` path is relative
+//! to, checked against the dataset's spec hash), [`system_with`] (base system + axis values),
+//! [`predict`] ([`Predictions`]: free-ring and coupled ring-mode frequencies, lumped modes and
+//! their resonance rows).
+
+use std::path::{Path, PathBuf};
+
+use crate::model::lumped::LumpedModel;
+use crate::model::raw::RingModelKind;
+use crate::model::ring::{self, RingMode, RingModel};
+use crate::model::system::System;
+use crate::post::resonance::{self, Convention, MapSet, Resonance, SystemMode};
+use crate::solve::modal::{self, ModeClass};
+use crate::source::SourceMap;
+use crate::sweep::keypath;
+use crate::sweep::plan::{Plan, raw_from_table};
+
+use super::data::Dataset;
+
+/// The folder the dataset's sweep file was in, from the frozen spec's first line
+/// (`# gearsweep frozen sweep spec (copied from FILE); spec_hash = …`, written by the store).
+pub fn original_sweep_file(frozen: &str) -> Option<PathBuf> {
+    let first = frozen.lines().next()?;
+    let rest = first.split_once("(copied from ")?.1;
+    let file = rest.rsplit_once("); spec_hash")?.0;
+    Some(PathBuf::from(file))
+}
+
+/// Re-plan the dataset's sweep from its frozen `sweep.toml`, resolving its `system` path
+/// relative to `sweep_dir` (else to the folder of the sweep file it was copied from), and check
+/// that the plan's spec hash is the dataset's. The error says what was tried.
+pub fn locate_plan(ds: &Dataset, sweep_dir: Option<&Path>) -> Result<Plan, String> {
+    let dir = match sweep_dir {
+        Some(d) => d.to_path_buf(),
+        None => original_sweep_file(&ds.frozen_spec)
+            .map(|f| f.parent().map(Path::to_path_buf).unwrap_or_default())
+            .ok_or_else(|| {
+                format!(
+                    "{}: first line does not name the sweep file it was copied from",
+                    ds.root.join("sweep.toml").display()
+                )
+            })?,
+    };
+    let file = ds.root.join("sweep.toml").display().to_string();
+    let plan = Plan::from_text(&file, &ds.frozen_spec, &dir, true).map_err(|e| {
+        format!(
+            "cannot re-plan the frozen sweep with its system path relative to `{}` (give \
+             --sweep-dir): {e}",
+            dir.display()
+        )
+    })?;
+    if plan.spec_hash != ds.manifest.spec_hash {
+        return Err(format!(
+            "the frozen sweep re-planned from `{}` has spec hash {} but the dataset {}: the base \
+             system or a file it names changed since the sweep ran",
+            dir.display(),
+            plan.spec_hash,
+            ds.manifest.spec_hash
+        ));
+    }
+    Ok(plan)
+}
+
+/// A reader for the files the plan's systems name (relative to `plan.files_dir`).
+pub fn files_reader(plan: &Plan) -> impl Fn(&str) -> Result<String, String> + '_ {
+    move |name: &str| {
+        let p = plan.files_dir.join(name);
+        std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
+    }
+}
+
+/// The plan's base system with `sets` (key path, value) applied, validated, files attached.
+pub fn system_with(plan: &Plan, sets: &[(String, toml::Value)]) -> Result<System, String> {
+    let mut t = plan.base.clone();
+    for (k, v) in sets {
+        keypath::set(&mut t, k, v.clone()).map_err(|e| format!("{k}: {e}"))?;
+    }
+    let raw = raw_from_table(&t).map_err(|(k, r)| format!("{k}: {r}"))?;
+    let mut sys =
+        System::from_raw(raw, &SourceMap::new("report", "")).map_err(|e| e.to_string())?;
+    sys.attach_files(&files_reader(plan))
+        .map_err(|e| e.to_string())?;
+    Ok(sys)
+}
+
+/// Everything the model predicts for one system (one panel of the report).
+#[derive(Debug, Clone)]
+pub struct Predictions {
+    /// Tooth counts, planet count and phasing.
+    pub set: MapSet,
+    /// Free-ring modes (the modal table or the analytic ring).
+    pub free_modes: Vec<RingMode>,
+    /// The same modes with their coupled-system frequencies
+    /// (`solve::coupled::ring_mode_frequencies`).
+    pub coupled_modes: Vec<RingMode>,
+    /// Lumped (rigid-ring) system modes at Ω_c = 0 (degenerate groups; `sys-K` labels are
+    /// 1-based indices into this list, rigid-body modes included).
+    pub system_modes: Vec<SystemMode>,
+    /// Ring-mode resonances, `paper` convention, l = 1 (free-ring frequencies; Table 4).
+    pub paper: Vec<Resonance>,
+    /// Ring-mode resonances, `moving-load` convention, l = 1 (coupled frequencies).
+    pub moving_load: Vec<Resonance>,
+    /// System-mode resonances l·f_mesh = f_n, l = 1.
+    pub system: Vec<Resonance>,
+}
+
+impl Predictions {
+    /// Carrier frequency (Hz) at sun speed `rpm`: f_c = (n/60) z_s/(z_s + z_r).
+    pub fn f_carrier(&self, rpm: f64) -> f64 {
+        let (zs, zr) = (
+            f64::from(self.set.sun_teeth),
+            f64::from(self.set.ring_teeth),
+        );
+        rpm / 60.0 * zs / (zs + zr)
+    }
+}
+
+/// One row per (type, order, harmonic, sign): the lower twin of a cos/sin pair stands for both
+/// (as in the paper's Table 4; the twins differ by < 0.3 %).
+pub fn dedupe_twins(rows: &[Resonance]) -> Vec<Resonance> {
+    let mut out: Vec<Resonance> = Vec::new();
+    for r in rows {
+        let same = out.iter().any(|o| {
+            o.kind == r.kind && o.order == r.order && o.harmonic == r.harmonic && o.sign == r.sign
+        });
+        if !same {
+            out.push(r.clone());
+        }
+    }
+    out
+}
+
+/// Short label of a ring mode (`3ND-a` → `3ND`).
+pub fn short_label(mode: &str) -> String {
+    mode.strip_suffix("-a")
+        .or_else(|| mode.strip_suffix("-b"))
+        .unwrap_or(mode)
+        .to_string()
+}
+
+/// The predictions for `sys` (its ring modes from `ring.modes_file` or the analytic ring, also
+/// when `ring.model = "rigid"`, as `gearsweep resonances` does).
+pub fn predict(sys: &System, plan: &Plan) -> Result<Predictions, String> {
+    let gears = sys
+        .gears
+        .as_ref()
+        .ok_or("the resonance map needs tooth counts ([gears])")?;
+    let read = files_reader(plan);
+    let ring_model: RingModel = ring::load_modes(sys, &read)
+        .map_err(|e| e.to_string())?
+        .ok_or("the system names no ring modes (ring.modes_file or ring.source)")?;
+    // Coupled frequencies: the same computation as `gearsweep resonances --convention
+    // moving-load` (src/cli/resonances.rs).
+    let mut coupled_sys = sys.clone();
+    coupled_sys.ring.model = RingModelKind::Modal;
+    coupled_sys.ring_model = Some(ring_model.clone());
+    let (s, r) = crate::post::run::cycle_tables(&coupled_sys).map_err(|e| e.to_string())?;
+    let dyn_modes = crate::post::run::ring_modes(&coupled_sys).unwrap_or_default();
+    let d = crate::solve::dynamics::assemble(&coupled_sys, s, r, Some(&dyn_modes))
+        .map_err(|e| e.to_string())?;
+    let f = crate::solve::coupled::ring_mode_frequencies(&d).map_err(|e| e.to_string())?;
+    let coupled_modes: Vec<RingMode> = ring_model
+        .modes
+        .iter()
+        .zip(f)
+        .map(|(m, f)| RingMode {
+            frequency_hz: f,
+            ..m.clone()
+        })
+        .collect();
+    let lumped = LumpedModel::new(sys);
+    let modal = modal::analyse(&lumped, 0.0).map_err(|e| e.to_string())?;
+    let system_modes: Vec<SystemMode> = modal
+        .groups
+        .iter()
+        .map(|g| SystemMode {
+            frequency_hz: g.frequency_hz,
+            class: g.class,
+        })
+        .collect();
+    let set = MapSet {
+        sun_teeth: gears.sun.teeth,
+        ring_teeth: gears.ring.teeth,
+        planets: sys.planets.count,
+        phasing: sys.planets.phasing,
+    };
+    let paper = resonance::ring_resonances(&set, &ring_model.modes, Convention::Paper, 1);
+    let moving_load: Vec<Resonance> =
+        resonance::ring_resonances(&set, &coupled_modes, Convention::MovingLoad, 1)
+            .into_iter()
+            .filter(|r| r.harmonic == 1)
+            .collect();
+    let system = resonance::system_resonances(&set, &system_modes, 1);
+    Ok(Predictions {
+        set,
+        free_modes: ring_model.modes,
+        coupled_modes,
+        system_modes,
+        paper,
+        moving_load,
+        system,
+    })
+}
+
+/// Name of a lumped mode class for labels.
+pub fn class_name(c: ModeClass) -> &'static str {
+    c.as_str()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frozen_first_line_names_the_sweep_file() {
+        let t =
+            "# gearsweep frozen sweep spec (copied from sweeps/quick (1).toml); spec_hash = ab\n";
+        assert_eq!(
+            original_sweep_file(t),
+            Some(PathBuf::from("sweeps/quick (1).toml"))
+        );
+        assert_eq!(original_sweep_file("name = \"x\"\n"), None);
+    }
+
+    #[test]
+    fn twins_collapse() {
+        assert_eq!(short_label("3ND-a"), "3ND");
+        assert_eq!(short_label("NC-up"), "NC-up");
+    }
+}

@@ -1,0 +1,531 @@
+//! `gearsweep report` end to end: a small real sweep (cheap solver settings), the report on it,
+//! the files it links, and every figure's CSV checked point by point against the Parquet
+//! dataset read back with the parquet crate (and the resonance marks against
+//! `gearsweep resonances --json`).
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+use arrow::array::{Array, Float64Array, Int64Array, ListArray, RecordBatch, StringArray};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
+
+use crate::common::*;
+
+/// Coarse solver settings (as in tests/it/sweep.rs): the tests exercise the report, not accuracy.
+const CHEAP: &str = "\"solver.transient_decay\" = 0.5\n\"solver.steps_per_mesh_cycle\" = 8\n\"solver.steps_per_mode_period\" = 3\n";
+
+fn paper() -> String {
+    system("paper-l-ring.toml").display().to_string()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// Write a sweep on the paper set and run it into `dir/name`; returns the dataset folder.
+fn run_sweep(dir: &Path, name: &str, body: &str) -> PathBuf {
+    let sweep = write(
+        dir,
+        &format!("{name}.toml"),
+        &format!("name = \"{name}\"\nsystem = \"{}\"\n{body}", paper()),
+    );
+    let out = dir.join(name);
+    let o = run(&[
+        "run",
+        s(&sweep),
+        "--out",
+        s(&out),
+        "--threads",
+        "2",
+        "--quiet",
+    ]);
+    assert!(
+        o.status.success(),
+        "run failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
+fn report(data: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec!["report", s(data), "-o", s(out)];
+    args.extend_from_slice(extra);
+    let o = run(&args);
+    assert!(
+        o.status.success(),
+        "report failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+fn batches(dir: &Path, table: &str) -> Vec<RecordBatch> {
+    let mut out = Vec::new();
+    let Ok(rd) = std::fs::read_dir(dir.join(table)) else {
+        return out;
+    };
+    for e in rd {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "parquet") {
+            let f = std::fs::File::open(&p).unwrap();
+            let r = ParquetRecordBatchReaderBuilder::try_new(f)
+                .unwrap()
+                .build()
+                .unwrap();
+            out.extend(r.map(|b| b.unwrap()));
+        }
+    }
+    out
+}
+
+fn strs<'a>(b: &'a RecordBatch, c: &str) -> &'a StringArray {
+    b.column_by_name(c)
+        .unwrap()
+        .as_any()
+        .downcast_ref::<StringArray>()
+        .unwrap()
+}
+
+fn list_at(b: &RecordBatch, c: &str, i: usize) -> Vec<f64> {
+    let l = b
+        .column_by_name(c)
+        .unwrap()
+        .as_any()
+        .downcast_ref::<ListArray>()
+        .unwrap();
+    l.value(i)
+        .as_any()
+        .downcast_ref::<Float64Array>()
+        .unwrap()
+        .values()
+        .to_vec()
+}
+
+/// The dataset as the test reads it: runs scalars and channel lists.
+struct Data {
+    /// (run_id, column) → value of a float64 / int64 runs column (nulls left out).
+    runs: HashMap<(String, String), f64>,
+    /// (table, run_id, channel, planet, list column) → list.
+    lists: HashMap<(String, String, String, i64, String), Vec<f64>>,
+}
+
+fn read_data(dir: &Path) -> Data {
+    let mut runs = HashMap::new();
+    for b in batches(dir, "runs") {
+        let ids = strs(&b, "run_id");
+        for (f, c) in b.schema().fields().iter().zip(b.columns()) {
+            for i in 0..b.num_rows() {
+                if c.is_null(i) {
+                    continue;
+                }
+                let v = if let Some(a) = c.as_any().downcast_ref::<Float64Array>() {
+                    a.value(i)
+                } else if let Some(a) = c.as_any().downcast_ref::<Int64Array>() {
+                    a.value(i) as f64
+                } else {
+                    continue;
+                };
+                runs.insert((ids.value(i).to_string(), f.name().clone()), v);
+            }
+        }
+    }
+    let mut lists = HashMap::new();
+    for (table, cols) in [
+        ("spectra", ["frequency_hz", "order", "amplitude"]),
+        ("timeseries", ["time_s", "revolutions", "value"]),
+    ] {
+        for b in batches(dir, table) {
+            let ids = strs(&b, "run_id");
+            let ch = strs(&b, "channel");
+            let pl = b
+                .column_by_name("planet")
+                .unwrap()
+                .as_any()
+                .downcast_ref::<Int64Array>()
+                .unwrap();
+            for i in 0..b.num_rows() {
+                for c in cols {
+                    lists.insert(
+                        (
+                            table.to_string(),
+                            ids.value(i).to_string(),
+                            ch.value(i).to_string(),
+                            pl.value(i),
+                            c.to_string(),
+                        ),
+                        list_at(&b, c, i),
+                    );
+                }
+            }
+        }
+    }
+    Data { runs, lists }
+}
+
+/// The dataset value a CSV source names (`None` for sources that are not dataset values).
+/// `table` replaces `resim` when the run's series are checked against another dataset.
+fn resolve(d: &Data, run_id: &str, src: &str, resim_as: &str) -> Option<f64> {
+    let (base, scale) = match src.split_once('*') {
+        Some((b, f)) => (b, f.parse::<f64>().expect("scale")),
+        None => (src, 1.0),
+    };
+    let parts: Vec<&str> = base.split(':').collect();
+    let v = match parts.as_slice() {
+        ["runs", col] => *d
+            .runs
+            .get(&(run_id.to_string(), col.to_string()))
+            .unwrap_or_else(|| panic!("{run_id}: no runs value {col}")),
+        [
+            table @ ("spectra" | "timeseries" | "resim"),
+            ch,
+            planet,
+            elem,
+        ] => {
+            let table = if *table == "resim" { resim_as } else { table };
+            let (list, idx) = elem.trim_end_matches(']').split_once('[').unwrap();
+            let l = d
+                .lists
+                .get(&(
+                    table.to_string(),
+                    run_id.to_string(),
+                    ch.to_string(),
+                    planet.parse().unwrap(),
+                    list.to_string(),
+                ))
+                .unwrap_or_else(|| panic!("{run_id}: no {table} row {ch}/{planet}/{list}"));
+            l[idx.parse::<usize>().unwrap()]
+        }
+        _ => return None,
+    };
+    Some(if scale == 1.0 { v } else { v * scale })
+}
+
+/// One CSV row.
+struct Row {
+    panel: String,
+    series: String,
+    run_id: String,
+    x_src: String,
+    x: f64,
+    y_src: String,
+    y: Option<f64>,
+}
+
+fn read_csv(p: &Path) -> Vec<Row> {
+    let text = std::fs::read_to_string(p).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next(),
+        Some("panel,series,run_id,x_source,x,y_source,y"),
+        "{}",
+        p.display()
+    );
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            assert_eq!(f.len(), 7, "{}: {l}", p.display());
+            Row {
+                panel: f[0].into(),
+                series: f[1].into(),
+                run_id: f[2].into(),
+                x_src: f[3].into(),
+                x: f[4].parse().unwrap(),
+                y_src: f[5].into(),
+                y: (!f[6].is_empty()).then(|| f[6].parse().unwrap()),
+            }
+        })
+        .collect()
+}
+
+/// Check every dataset-sourced value of every CSV in `rep`; ECDF ordinates by rank. Returns the
+/// number of values checked per CSV file stem.
+fn check_csvs(rep: &Path, d: &Data, resim_as: &str) -> HashMap<String, usize> {
+    let mut checked = HashMap::new();
+    for e in std::fs::read_dir(rep).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_none_or(|x| x != "csv") {
+            continue;
+        }
+        let stem = p.file_stem().unwrap().to_string_lossy().to_string();
+        let rows = read_csv(&p);
+        let mut n = 0;
+        let mut ecdf: HashMap<(String, String), Vec<(f64, f64)>> = HashMap::new();
+        for r in &rows {
+            if let Some(v) = resolve(d, &r.run_id, &r.x_src, resim_as) {
+                assert_eq!(r.x, v, "{stem}: x of {} {}", r.run_id, r.x_src);
+                n += 1;
+            }
+            if let Some(y) = r.y {
+                if let Some(v) = resolve(d, &r.run_id, &r.y_src, resim_as) {
+                    assert_eq!(y, v, "{stem}: y of {} {}", r.run_id, r.y_src);
+                    n += 1;
+                }
+                if r.y_src == "ecdf" {
+                    ecdf.entry((r.panel.clone(), r.series.clone()))
+                        .or_default()
+                        .push((r.x, y));
+                }
+            }
+        }
+        for ((_, series), pts) in ecdf {
+            let c = pts.len() as f64;
+            for (i, (x, y)) in pts.iter().enumerate() {
+                assert_eq!(*y, (i + 1) as f64 / c, "{stem} {series}: ECDF rank");
+                assert!(i == 0 || pts[i - 1].0 <= *x, "{stem} {series}: sorted");
+            }
+        }
+        checked.insert(stem, n);
+    }
+    checked
+}
+
+/// Every `href`/`src` of the page resolves to a non-empty file beside it.
+fn check_links(rep: &Path) -> Vec<String> {
+    let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    let mut links = Vec::new();
+    for attr in ["href=\"", "src=\""] {
+        let mut rest = html.as_str();
+        while let Some(i) = rest.find(attr) {
+            rest = &rest[i + attr.len()..];
+            let end = rest.find('"').unwrap();
+            links.push(rest[..end].to_string());
+            rest = &rest[end..];
+        }
+    }
+    assert!(!links.is_empty(), "index.html links nothing");
+    for l in &links {
+        assert!(!l.contains("://"), "network link {l}");
+        let p = rep.join(l);
+        let len = std::fs::metadata(&p)
+            .unwrap_or_else(|_| panic!("index.html links {l}, which does not exist"))
+            .len();
+        assert!(len > 0, "{l} is empty");
+    }
+    links
+}
+
+fn check_images(rep: &Path, name: &str) {
+    let svg = std::fs::read_to_string(rep.join(format!("{name}.svg"))).unwrap();
+    assert!(svg.contains("<svg") && svg.len() > 2000, "{name}.svg");
+    assert!(!svg.contains("http://") || svg.contains("http://www.w3.org/2000/svg"));
+    let png = std::fs::read(rep.join(format!("{name}.png"))).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png");
+    assert!(png.len() > 5000, "{name}.png is {} bytes", png.len());
+}
+
+/// The resonance speeds `gearsweep resonances` gives for the paper set with `planets`
+/// planets, by (mode, harmonic, sign).
+fn resonance_speeds(planets: u32, convention: &str) -> HashMap<(String, u64, i64), f64> {
+    let v = run_json(&[
+        "resonances",
+        &paper(),
+        "--planets",
+        &planets.to_string(),
+        "--convention",
+        convention,
+        "--json",
+    ]);
+    v["resonances"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            (
+                (
+                    r["mode"].as_str().unwrap().to_string(),
+                    r["harmonic"].as_u64().unwrap(),
+                    r["sign"].as_i64().unwrap(),
+                ),
+                r["sun_speed_rpm"].as_f64().unwrap(),
+            )
+        })
+        .collect()
+}
+
+/// Speed sweep with time series: Fig. 12 panels, the run figures and the Campbell diagram; all
+/// links resolve, all CSV points equal the dataset's, all resonance marks equal the map's.
+#[test]
+fn report_on_a_small_speed_sweep() {
+    let t = tempfile::tempdir().unwrap();
+    let data = run_sweep(
+        t.path(),
+        "rep",
+        &format!(
+            "[axes]\n\"ring.model\" = [\"rigid\", \"modal\"]\n\"operating.sun_speed_rpm\" = [3000, 3400, 3800]\n\
+             [output]\ntimeseries = true\nbatch_size = 2\n[set]\n{CHEAP}"
+        ),
+    );
+    let rep = t.path().join("rep-report");
+    report(&data, &rep, &[]);
+    let links = check_links(&rep);
+    for name in [
+        "fig12-external",
+        "fig12-internal",
+        "run-rim",
+        "run-mesh-forces",
+        "campbell",
+    ] {
+        check_images(&rep, name);
+        for ext in ["svg", "png", "csv"] {
+            assert!(
+                links.contains(&format!("{name}.{ext}")),
+                "index.html does not link {name}.{ext}"
+            );
+        }
+    }
+    let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    assert!(html.contains("read from the dataset's timeseries/ table"));
+    assert!(html.contains("not a tolerance sweep"), "tolerance note");
+    let d = read_data(&data);
+    let checked = check_csvs(&rep, &d, "timeseries");
+    // Fig. 12: 2 ring models × 3 speeds, x and y each.
+    assert_eq!(checked["fig12-external"], 12);
+    assert_eq!(checked["fig12-internal"], 12);
+    assert!(checked["run-rim"] > 100, "{checked:?}");
+    assert!(checked["run-mesh-forces"] > 100, "{checked:?}");
+
+    // The marks are the resonance map's speeds (both conventions), the spectrum marks f_mesh.
+    let paper_map = resonance_speeds(3, "paper");
+    let ml_map = resonance_speeds(3, "moving-load");
+    let mut marks = 0;
+    for r in read_csv(&rep.join("fig12-external.csv")) {
+        let p: Vec<&str> = r.x_src.split(':').collect();
+        let want = match p.as_slice() {
+            ["model", "paper", mode, l] => {
+                paper_map[&(mode.to_string(), l[1..].parse().unwrap(), 0)]
+            }
+            ["model", "moving-load", mode, l, s] => {
+                ml_map[&(
+                    mode.to_string(),
+                    l[1..].parse().unwrap(),
+                    s[1..].parse().unwrap(),
+                )]
+            }
+            ["model", "system", mode, l] => {
+                paper_map[&(mode.to_string(), l[1..].parse().unwrap(), 0)]
+            }
+            _ => continue,
+        };
+        assert!(r.series.starts_with("mark "), "{}", r.series);
+        assert_eq!(r.x, want, "{}", r.x_src);
+        assert!(
+            (3000.0..=3800.0).contains(&r.x),
+            "mark outside the curve: {}",
+            r.x
+        );
+        marks += 1;
+    }
+    // Between 3000 and 3800 rpm the paper convention puts NC-up (3352.5), 7ND (3448.3),
+    // C1 (3575.7) and NC-down (3627.2).
+    assert!(marks >= 4, "{marks} marks");
+    let rim = read_csv(&rep.join("run-rim.csv"));
+    let chosen = &rim.iter().find(|r| !r.run_id.is_empty()).unwrap().run_id;
+    let f_mesh = d.runs[&(chosen.clone(), "f_mesh".to_string())];
+    assert!(
+        rim.iter()
+            .any(|r| r.x_src == "runs:f_mesh" && r.x == f_mesh)
+    );
+    // The default run is the flexible run with the largest rim fluctuation.
+    let best = d
+        .runs
+        .iter()
+        .filter(|((_, c), _)| c == "rim_fluct_p2p")
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .unwrap();
+    assert_eq!(&best.0.0, chosen);
+}
+
+/// Without time series in the dataset the report re-simulates the chosen run from the frozen
+/// sweep, says so, and draws exactly what the engine records for that run (checked against
+/// the same sweep run with time series: the run id and the solver do not depend on it).
+#[test]
+fn report_resimulates_a_run_without_time_series() {
+    let t = tempfile::tempdir().unwrap();
+    let body = |ts: bool| {
+        format!(
+            "[axes]\n\"ring.model\" = [\"modal\"]\n\"operating.sun_speed_rpm\" = [3000, 3400, 3800]\n\
+             [output]\ntimeseries = {ts}\nbatch_size = 2\n[set]\n{CHEAP}"
+        )
+    };
+    let without = run_sweep(t.path(), "nots", &body(false));
+    let with = run_sweep(t.path(), "ts", &body(true));
+    assert!(with.join("timeseries").read_dir().unwrap().next().is_some());
+    let rep = t.path().join("nots-report");
+    report(&without, &rep, &[]);
+    let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    assert!(
+        html.contains("re-simulated it from the frozen sweep"),
+        "{html}"
+    );
+    check_links(&rep);
+    let checked = check_csvs(&rep, &read_data(&with), "timeseries");
+    assert!(
+        checked["run-rim"] > 100 && checked["run-mesh-forces"] > 100,
+        "{checked:?}"
+    );
+    // A named run by id prefix.
+    let id = read_csv(&rep.join("fig12-internal.csv"))[0].run_id.clone();
+    let rep2 = t.path().join("named");
+    report(&without, &rep2, &["--run", &id[..10]]);
+    let rim = read_csv(&rep2.join("run-rim.csv"));
+    assert!(
+        rim.iter()
+            .filter(|r| !r.run_id.is_empty())
+            .all(|r| r.run_id == id)
+    );
+}
+
+/// A tolerance sweep gets the distribution figure; its ECDF points are the dataset's values.
+#[test]
+fn report_on_a_tolerance_sweep() {
+    let t = tempfile::tempdir().unwrap();
+    let data = run_sweep(
+        t.path(),
+        "tol",
+        &format!(
+            "[random]\nseed = 7\nsamples = 5\n[random.axes]\n\
+             \"errors.sun.eccentricity_um\" = {{ distribution = \"uniform\", low = 0.0, high = 20.0 }}\n\
+             [output]\nbatch_size = 5\n[set]\n\"operating.sun_speed_rpm\" = 3000.0\n{CHEAP}"
+        ),
+    );
+    let rep = t.path().join("tol-report");
+    report(&data, &rep, &[]);
+    check_links(&rep);
+    check_images(&rep, "tolerance");
+    let checked = check_csvs(&rep, &read_data(&data), "timeseries");
+    // 4 metrics × 5 runs.
+    assert_eq!(checked["tolerance"], 20);
+    let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    assert!(
+        html.contains("three or more sun speeds"),
+        "Fig. 12 skipped with a note"
+    );
+}
+
+/// Bad input: a folder that is not a dataset, a missing folder, an unknown run: exit 2 with the
+/// path or the id named.
+#[test]
+fn report_rejects_bad_input() {
+    let t = tempfile::tempdir().unwrap();
+    let empty = t.path().join("not-a-dataset");
+    std::fs::create_dir(&empty).unwrap();
+    std::fs::write(empty.join("notes.txt"), "hello").unwrap();
+    for dir in [empty.clone(), t.path().join("missing")] {
+        let o = run(&["report", s(&dir)]);
+        assert_eq!(o.status.code(), Some(2), "{}", dir.display());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(s(&dir)) && err.contains("not a gearsweep dataset"),
+            "{err}"
+        );
+    }
+    assert!(!empty.join("report").exists(), "nothing written");
+    let data = run_sweep(
+        t.path(),
+        "one",
+        &format!("[axes]\n\"operating.sun_speed_rpm\" = [3000]\n[set]\n{CHEAP}"),
+    );
+    let o = run(&["report", s(&data), "--run", "zzzz"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--run zzzz"));
+}
