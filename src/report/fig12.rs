@@ -196,6 +196,7 @@ pub fn marks(p: &Predictions, lo: f64, hi: f64) -> Vec<Mark> {
     let inside = |r: &Resonance| r.sun_speed_rpm >= lo && r.sun_speed_rpm <= hi;
     for r in predict::dedupe_twins(&p.paper).iter().filter(|r| inside(r)) {
         out.push(Mark {
+            run_id: String::new(),
             x: r.sun_speed_rpm,
             src: format!("model:paper:{}:l{}", r.mode, r.harmonic),
             label: predict::short_label(&r.mode),
@@ -209,6 +210,7 @@ pub fn marks(p: &Predictions, lo: f64, hi: f64) -> Vec<Mark> {
         .filter(|r| inside(r))
     {
         out.push(Mark {
+            run_id: String::new(),
             x: r.sun_speed_rpm,
             src: format!("model:moving-load:{}:l{}:s{}", r.mode, r.harmonic, r.sign),
             label: format!("{}{}", predict::short_label(&r.mode), sign_str(r.sign)),
@@ -223,6 +225,7 @@ pub fn marks(p: &Predictions, lo: f64, hi: f64) -> Vec<Mark> {
     }
     for r in p.system.iter().filter(|r| inside(r) && r.excitable) {
         out.push(Mark {
+            run_id: String::new(),
             x: r.sun_speed_rpm,
             src: format!("model:system:{}:l{}", r.mode, r.harmonic),
             label: r.mode.clone(),

@@ -130,9 +130,9 @@ pub struct Verdict {
     pub outcome: Result<(Peak, f64), NoPeak>,
 }
 
-/// For each predicted resonance, the nearest peak of `peaks` within `tol` (relative), else the
-/// reason: out of the range of `x`, speed step coarser than the window, not excitable by the
-/// selection rule, or damped.
+/// For each predicted resonance, in this order: out of the range of `x`; not excitable by the
+/// selection rule (a peak nearby then belongs to another resonance); the nearest peak of
+/// `peaks` within `tol` (relative); speed step coarser than the window; else damped.
 pub fn classify(x: &[f64], peaks: &[Peak], predicted: &[Resonance], tol: f64) -> Vec<Verdict> {
     let (lo, hi) = (
         x.iter().copied().fold(f64::INFINITY, f64::min),
@@ -147,12 +147,13 @@ pub fn classify(x: &[f64], peaks: &[Peak], predicted: &[Resonance], tol: f64) ->
                 .map(|p| (p, (p.x - s) / s))
                 .filter(|(_, d)| d.abs() <= tol)
                 .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()));
-            let outcome = if let Some((p, d)) = near {
-                Ok((*p, d))
-            } else if !(lo..=hi).contains(&s) {
+            // A forbidden resonance produces no peak even if another resonance peaks nearby.
+            let outcome = if !(lo..=hi).contains(&s) {
                 Err(NoPeak::OutOfRange)
             } else if !r.excitable {
                 Err(NoPeak::SelectionRule(r.reason.clone()))
+            } else if let Some((p, d)) = near {
+                Ok((*p, d))
             } else {
                 // A peak needs at least one sample on each side inside the window.
                 let inside = x.iter().filter(|&&v| ((v - s) / s).abs() <= tol).count();
@@ -235,6 +236,7 @@ mod tests {
                 res(1500.0, true),
                 res(1500.0, false),
                 res(5000.0, true),
+                res(1295.0, false),
             ],
             DEFAULT_TOLERANCE,
         );
@@ -244,6 +246,8 @@ mod tests {
         assert_eq!(v[1].outcome, Err(NoPeak::Damping));
         assert_eq!(v[2].outcome, Err(NoPeak::SelectionRule("rule".into())));
         assert_eq!(v[3].outcome, Err(NoPeak::OutOfRange));
+        // A forbidden resonance next to the peak did not produce it.
+        assert_eq!(v[4].outcome, Err(NoPeak::SelectionRule("rule".into())));
         // A grid of 250 rpm steps cannot resolve a 3 % window at 1300 rpm.
         let coarse = [1000.0, 1250.0, 1500.0, 1750.0];
         let v = classify(&coarse, &[], &[res(1400.0, true)], DEFAULT_TOLERANCE);

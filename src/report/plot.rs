@@ -87,6 +87,8 @@ pub struct Series {
 /// A vertical marker (predicted resonance, excitation frequency).
 #[derive(Debug, Clone)]
 pub struct Mark {
+    /// Run whose value `x` is (empty for model values).
+    pub run_id: String,
     /// Abscissa.
     pub x: f64,
     /// Source of `x` (`model:…`).
@@ -220,9 +222,10 @@ pub fn csv(fig: &Figure) -> String {
         for m in &p.marks {
             let _ = writeln!(
                 s,
-                "{pi},mark {} {},,{},{:?},,",
+                "{pi},mark {} {},{},{},{:?},,",
                 csv_field(&m.class),
                 csv_field(&m.label),
+                m.run_id,
                 csv_field(&m.src),
                 m.x
             );
@@ -513,6 +516,7 @@ mod tests {
                     }],
                 }],
                 marks: vec![Mark {
+                    run_id: String::new(),
                     x: 1045.5,
                     src: "model:x".into(),
                     label: "3ND".into(),

@@ -10,7 +10,6 @@
 use std::path::{Path, PathBuf};
 
 use crate::model::lumped::LumpedModel;
-use crate::model::raw::RingModelKind;
 use crate::model::ring::{self, RingMode, RingModel};
 use crate::model::system::System;
 use crate::post::resonance::{self, Convention, MapSet, Resonance, SystemMode};
@@ -156,7 +155,6 @@ pub fn predict(sys: &System, plan: &Plan) -> Result<Predictions, String> {
     // Coupled frequencies: the same computation as `gearsweep resonances --convention
     // moving-load` (src/cli/resonances.rs).
     let mut coupled_sys = sys.clone();
-    coupled_sys.ring.model = RingModelKind::Modal;
     coupled_sys.ring_model = Some(ring_model.clone());
     let (s, r) = crate::post::run::cycle_tables(&coupled_sys).map_err(|e| e.to_string())?;
     let dyn_modes = crate::post::run::ring_modes(&coupled_sys).unwrap_or_default();

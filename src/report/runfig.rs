@@ -285,6 +285,7 @@ pub fn figures(
             };
             let max_m = orders.iter().copied().max().unwrap_or(0);
             let mut mk = vec![Mark {
+                run_id: id.clone(),
                 x: f_mesh,
                 src: "runs:f_mesh".into(),
                 label: "f_mesh".into(),
@@ -295,6 +296,7 @@ pub fn figures(
             for &m in &orders {
                 for s in [1.0, -1.0] {
                     mk.push(Mark {
+                        run_id: id.clone(),
                         x: f_mesh + s * f64::from(m) * f_c,
                         src: format!("model:f_mesh{}{m}f_carrier", if s > 0.0 { "+" } else { "-" }),
                         label: format!("{}{m}f_c", if s > 0.0 { "+" } else { "−" }),

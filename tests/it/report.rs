@@ -163,7 +163,7 @@ fn read_data(dir: &Path) -> Data {
 }
 
 /// The dataset value a CSV source names (`None` for sources that are not dataset values).
-/// `table` replaces `resim` when the run's series are checked against another dataset.
+/// `resim_as` is the table a `resim:` source is checked against (empty: not checked).
 fn resolve(d: &Data, run_id: &str, src: &str, resim_as: &str) -> Option<f64> {
     let (base, scale) = match src.split_once('*') {
         Some((b, f)) => (b, f.parse::<f64>().expect("scale")),
@@ -175,6 +175,7 @@ fn resolve(d: &Data, run_id: &str, src: &str, resim_as: &str) -> Option<f64> {
             .runs
             .get(&(run_id.to_string(), col.to_string()))
             .unwrap_or_else(|| panic!("{run_id}: no runs value {col}")),
+        ["resim", ..] if resim_as.is_empty() => return None,
         [
             table @ ("spectra" | "timeseries" | "resim"),
             ch,
@@ -407,7 +408,9 @@ fn report_on_a_small_speed_sweep() {
             _ => continue,
         };
         assert!(r.series.starts_with("mark "), "{}", r.series);
-        assert_eq!(r.x, want, "{}", r.x_src);
+        // Same map code; the coupled eigen-solution of the report's system (base table + the
+        // sweep's [set]) and of the CLI's (the system file) agree to round-off, not bit for bit.
+        assert!(rel(r.x, want) < 1e-12, "{}: {} vs {want}", r.x_src, r.x);
         assert!(
             (3000.0..=3800.0).contains(&r.x),
             "mark outside the curve: {}",
@@ -492,7 +495,7 @@ fn report_on_a_tolerance_sweep() {
     report(&data, &rep, &[]);
     check_links(&rep);
     check_images(&rep, "tolerance");
-    let checked = check_csvs(&rep, &read_data(&data), "timeseries");
+    let checked = check_csvs(&rep, &read_data(&data), "");
     // 4 metrics × 5 runs.
     assert_eq!(checked["tolerance"], 20);
     let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
