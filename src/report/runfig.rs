@@ -380,7 +380,8 @@ pub fn figures(
             series.push(Series::new(
                 format!("planet {}", c.planet + 1),
                 c.planet as usize,
-                Style::Line,
+                // Thin: a thick polyline through a dense zig-zag draws miter spikes.
+                Style::Thin,
                 series_pts(id, sig.series_src, c, &keep, 1.0),
             ));
         }
