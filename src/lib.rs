@@ -3,7 +3,8 @@
 //! Layers, each using only those before it (brief §7): [`source`] (input locations) →
 //! [`model`] (geometry, stiffness, lumped assembly; no I/O) → [`solve`] (modal analysis,
 //! integration) → [`post`] (what a run yields) → [`sweep`] (spec, plan, runner, Parquet store)
-//! → [`report`] (figures, validation document) → [`cli`]. See `docs/ARCHITECTURE.md` and `docs/SWEEPS.md`.
+//! → [`report`] (figures from a dataset, the validation document) → [`cli`]. See
+//! `docs/ARCHITECTURE.md` and `docs/SWEEPS.md`.
 
 pub mod cli;
 pub mod model;

@@ -19,6 +19,7 @@ mod compact;
 mod info;
 mod modes;
 mod plan;
+mod report;
 mod resonances;
 mod simulate;
 mod slurm;
@@ -74,6 +75,8 @@ enum Command {
     /// Compute every verification check (published value beside ours) and write the
     /// validation document, docs/VALIDATION.md.
     Validate(validate::ValidateArgs),
+    /// Figures (SVG, PNG, CSV) and an index.html from a dataset (docs/REPORT.md).
+    Report(report::ReportArgs),
 }
 
 #[derive(Debug, clap::Args)]
@@ -134,6 +137,7 @@ pub fn main() -> ExitCode {
             Ok(validate::Outcome::SomeFailed) => return ExitCode::from(3),
             Err(e) => Err(e),
         },
+        Command::Report(a) => report::run(&a),
         Command::Run(a) => match sweep_run::run(&a) {
             Ok(sweep_run::Outcome::Ok) => Ok(()),
             Ok(sweep_run::Outcome::SomeFailed) => return ExitCode::from(3),
