@@ -1,16 +1,32 @@
-//! Sweep-engine benchmarks (harness = false): metric writing, resume scan, peak RSS.
+//! Sweep-engine benchmarks (harness = false): engine overhead against the solver, metric
+//! writing, resume scan, peak RSS.
 //!
 //! `cargo bench --bench sweep_engine` prints
-//! 1. the time to encode and commit the metrics of 100 000 synthetic runs (target ≤ 5 s),
-//! 2. the time of the resume scan of a synthetic 1 000 000-run dataset (target ≤ 10 s),
-//! 3. the peak RSS (VmHWM) after a 2 073-run sweep with the run function.
+//! 1. the engine overhead on `sweeps/quick.toml` (target ≤ 2 % of solver time): the plan run
+//!    once with the real run function on one thread, timing each solver call, then the same
+//!    plan through the same engine with a run function that returns the recorded outputs at no
+//!    cost (so everything measured is planning, resolving, hashing, isolation, encoding,
+//!    committing and bookkeeping), both in this one process;
+//! 2. the time to write the metrics of 100 000 runs through the engine (`run_shard`, zero-cost
+//!    run function, 64-run parts, every part fsynced; target ≤ 5 s), and the same rows encoded
+//!    in memory only and committed as 1 024-run parts;
+//! 3. the resume scan of a 1 000 000-run dataset (target ≤ 10 s);
+//! 4. the peak RSS (VmHWM) after a sweep of 2 000 runs and after one of 200 000 (bounded by
+//!    the batch size: the second must not grow with the grid).
 //!
+//! `cargo bench --bench sweep_engine -- --quick` runs the same measurements at a tenth of the
+//! sizes (overhead on shard 0 of 12 of quick.toml), in well under a minute, for CI.
 //! Inputs are seeded (SplitMix64); figures go to docs/PERFORMANCE.md.
 
 use std::path::Path;
-use std::time::Instant;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
 
-use gearsweep::post::record::{Channel, ColumnType, METRIC_COLUMNS, RunOutput, Value};
+use gearsweep::model::system::System;
+use gearsweep::post::record::{
+    Channel, ColumnType, METRIC_COLUMNS, OutputOptions, RunOutput, Value,
+};
 use gearsweep::sweep::plan::Plan;
 use gearsweep::sweep::rng::uniform01;
 use gearsweep::sweep::runner::{self, Quiet, RunOptions, ShardSel};
@@ -63,7 +79,22 @@ fn synthetic(g: u64, planets: usize, spectra: bool) -> RunOutput {
     }
 }
 
-fn write_dataset(layout: &Layout, plan: &Plan, spectra: bool) -> f64 {
+/// A zero-cost run function: synthetic outputs seeded by the run's sun speed (the bench plans'
+/// only axis, 1, 2, 3, …).
+fn synthetic_run(spectra: bool) -> impl Fn(&System, &OutputOptions) -> Result<RunOutput, String> {
+    move |s: &System, _| Ok(synthetic(s.operating.sun_speed_rpm as u64, 3, spectra))
+}
+
+fn one_shard(threads: usize) -> RunOptions {
+    RunOptions {
+        threads,
+        shard: ShardSel { index: 0, count: 1 },
+        resume: false,
+    }
+}
+
+/// Write a dataset by calling `commit_batch` directly (no engine around it).
+fn write_direct(layout: &Layout, plan: &Plan) -> f64 {
     store::open_dataset(layout, plan, false).unwrap();
     let s = Schemas::of(plan);
     let t = Instant::now();
@@ -71,21 +102,23 @@ fn write_dataset(layout: &Layout, plan: &Plan, spectra: bool) -> f64 {
     let mut start = 0;
     while start < plan.total {
         let end = (start + b).min(plan.total);
-        let recs: Vec<RunRecord> = (start..end)
-            .map(|g| RunRecord {
-                grid_index: g,
-                run_id: format!("{:064x}", g),
-                shard: 0,
-                axes: vec![toml::Value::Integer(g as i64 + 1)],
-                outcome: Ok(synthetic(g, 3, spectra)),
-            })
-            .collect();
+        let recs: Vec<RunRecord> = (start..end).map(|g| record(g, false)).collect();
         let refs: Vec<&RunRecord> = recs.iter().collect();
         let name = store::part_name(0, start / b, start, end - 1);
         store::commit_batch(layout, &s, &name, &refs).unwrap();
         start = end;
     }
     t.elapsed().as_secs_f64()
+}
+
+fn record(g: u64, spectra: bool) -> RunRecord {
+    RunRecord {
+        grid_index: g,
+        run_id: format!("{:064x}", g),
+        shard: 0,
+        axes: vec![toml::Value::Integer(g as i64 + 1)],
+        outcome: Ok(synthetic(g, 3, spectra)),
+    }
 }
 
 fn du(p: &Path) -> u64 {
@@ -98,47 +131,144 @@ fn du(p: &Path) -> u64 {
     n
 }
 
-fn vm_hwm_kb() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    s.lines()
-        .find(|l| l.starts_with("VmHWM:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|v| v.parse().ok())
+fn vm_hwm_mb() -> String {
+    let kb = std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1))
+                .and_then(|v| v.parse::<u64>().ok())
+        });
+    kb.map_or("?".into(), |k| format!("{:.1}", k as f64 / 1024.0))
+}
+
+/// Engine overhead on (a shard of) quick.toml: real solver once (timing each call), then the
+/// same plan through the same engine with the recorded outputs returned at no cost.
+fn overhead(tmp: &Path, shard: ShardSel) {
+    let sweeps = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps"));
+    let quick = Plan::load(&sweeps.join("quick.toml"), false).unwrap();
+    let opts = RunOptions {
+        threads: 1,
+        shard,
+        resume: false,
+    };
+    let solver = Mutex::new(Duration::ZERO);
+    let recorded = Mutex::new(Vec::new());
+    let real = |s: &System, o: &OutputOptions| {
+        let t = Instant::now();
+        let r = gearsweep::post::run::simulate(s, o);
+        *solver.lock().unwrap() += t.elapsed();
+        if let Ok(out) = &r {
+            recorded.lock().unwrap().push(out.clone());
+        }
+        r.map_err(|e| e.to_string())
+    };
+    let t = Instant::now();
+    let a = runner::run_shard(&quick, &Layout::new(tmp.join("real")), opts, &real, &Quiet).unwrap();
+    let wall_real = t.elapsed().as_secs_f64();
+    let solver = solver.into_inner().unwrap().as_secs_f64();
+    let recorded = recorded.into_inner().unwrap();
+    assert_eq!(a.failed_now, 0, "quick.toml runs must succeed");
+    // One thread: the engine calls the run function in index order, so the k-th call gets the
+    // k-th recorded output.
+    let k = AtomicUsize::new(0);
+    let replay = |_: &System, _: &OutputOptions| -> Result<RunOutput, String> {
+        Ok(recorded[k.fetch_add(1, Ordering::Relaxed)].clone())
+    };
+    let t = Instant::now();
+    let b = runner::run_shard(
+        &quick,
+        &Layout::new(tmp.join("replay")),
+        opts,
+        &replay,
+        &Quiet,
+    )
+    .unwrap();
+    let engine = t.elapsed().as_secs_f64();
+    assert_eq!(a.computed, b.computed);
+    println!(
+        "engine overhead on quick.toml shard {}/{} ({} runs, 1 thread): solver {solver:.2} s, \
+         engine alone (same plan, recorded outputs, zero-cost run function) {engine:.3} s = {:.2} % of solver time \
+         (target ≤ 2 %); in the real run: wall {wall_real:.2} s − solver = {:.3} s = {:.2} %",
+        shard.index,
+        shard.count,
+        a.computed,
+        100.0 * engine / solver,
+        wall_real - solver,
+        100.0 * (wall_real - solver) / solver
+    );
 }
 
 fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let (n_write, n_scan, n_rss) = if quick {
+        (10_000, 100_000, 20_000)
+    } else {
+        (100_000, 1_000_000, 200_000)
+    };
     let tmp = tempfile::tempdir().unwrap();
-    // 3. Peak RSS of a real sweep (the paper-fig12 grid, 2 threads) with the run function.
-    let sweeps = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps"));
-    let fig12 = Plan::load(&sweeps.join("paper-fig12.toml"), false).unwrap();
-    let l = Layout::new(tmp.path().join("fig12"));
-    let t = Instant::now();
-    let s = runner::run_shard(
-        &fig12,
-        &l,
-        RunOptions {
-            threads: 2,
-            shard: ShardSel { index: 0, count: 1 },
-            resume: false,
-        },
-        &gearsweep::post::run::simulate,
+    println!(
+        "sweep_engine bench ({} mode)",
+        if quick { "--quick" } else { "full" }
+    );
+    // 4. Peak RSS: a small sweep, then one 100 times larger (same batch size, 2 threads,
+    // zero-cost run function with one 256-bin spectrum per run). Measured first, before the
+    // other benches raise the high-water mark.
+    let p = plan(tmp.path(), n_rss / 100, 64);
+    runner::run_shard(
+        &p,
+        &Layout::new(tmp.path().join("rss-small")),
+        one_shard(2),
+        &synthetic_run(true),
+        &Quiet,
+    )
+    .unwrap();
+    let small = vm_hwm_mb();
+    let p = plan(tmp.path(), n_rss, 64);
+    runner::run_shard(
+        &p,
+        &Layout::new(tmp.path().join("rss-big")),
+        one_shard(2),
+        &synthetic_run(true),
         &Quiet,
     )
     .unwrap();
     println!(
-        "paper-fig12 sweep ({} runs, 2 threads, current run function): {:.2} s; peak RSS (VmHWM) of the process after it (measured first, before the other benches): {} MB",
-        s.computed,
-        t.elapsed().as_secs_f64(),
-        vm_hwm_kb().map_or("?".into(), |k| format!("{:.1}", k as f64 / 1024.0))
+        "peak RSS (VmHWM) after a {}-run sweep: {small} MB; after a {n_rss}-run sweep: {} MB (64-run batches, 2 threads)",
+        n_rss / 100,
+        vm_hwm_mb()
     );
-    // 1. Metrics of 100 000 runs, batches of 64 (the default), fsync per part.
-    let p = plan(tmp.path(), 100_000, 64);
+    let tmp_path = tmp.path().to_path_buf();
+    std::fs::remove_dir_all(tmp_path.join("rss-big")).unwrap();
+    // 1. Engine overhead.
+    overhead(
+        tmp.path(),
+        if quick {
+            ShardSel {
+                index: 0,
+                count: 12,
+            }
+        } else {
+            ShardSel { index: 0, count: 1 }
+        },
+    );
+    // 2. Metrics of n_write runs through the engine, 64-run parts (the default batch).
+    let p = plan(tmp.path(), n_write, 64);
     let l = Layout::new(tmp.path().join("write"));
-    let secs = write_dataset(&l, &p, false);
+    let t = Instant::now();
+    runner::run_shard(&p, &l, one_shard(2), &synthetic_run(false), &Quiet).unwrap();
+    let secs = t.elapsed().as_secs_f64();
     println!(
-        "write metrics of 100000 runs (64-run parts, fsync each): {secs:.2} s ({:.0} runs/s, {:.1} MB)",
-        1e5 / secs,
+        "write metrics of {n_write} runs through the engine (64-run parts, fsync each, {} committer threads): {secs:.2} s ({:.0} runs/s, {:.1} MB)",
+        runner::COMMITTERS,
+        n_write as f64 / secs,
         du(&l.root) as f64 / 1e6
+    );
+    let l1 = Layout::new(tmp.path().join("write-direct"));
+    let secs = write_direct(&l1, &p);
+    println!(
+        "… the same rows committed one part after another (commit_batch in a loop): {secs:.2} s"
     );
     let t = Instant::now();
     let sc = store::scan(&l, p.total, &p.spec_hash, true).unwrap();
@@ -147,20 +277,13 @@ fn main() {
         sc.parts.len(),
         t.elapsed().as_secs_f64()
     );
-    // 1b. The same rows encoded to Parquet in memory only (CPU cost without file system), and
-    // committed as 1024-run parts.
+    // The same rows encoded to Parquet in memory only (CPU cost without the file system).
     let s = Schemas::of(&p);
     let t = Instant::now();
     let mut bytes = 0usize;
-    for start in (0..100_000u64).step_by(64) {
-        let recs: Vec<RunRecord> = (start..(start + 64).min(100_000))
-            .map(|g| RunRecord {
-                grid_index: g,
-                run_id: format!("{:064x}", g),
-                shard: 0,
-                axes: vec![toml::Value::Integer(g as i64 + 1)],
-                outcome: Ok(synthetic(g, 3, false)),
-            })
+    for start in (0..n_write).step_by(64) {
+        let recs: Vec<RunRecord> = (start..(start + 64).min(n_write))
+            .map(|g| record(g, false))
             .collect();
         let refs: Vec<&RunRecord> = recs.iter().collect();
         let b = store::encode_runs(&s, &refs).unwrap();
@@ -169,33 +292,31 @@ fn main() {
             .len();
     }
     println!(
-        "encode metrics of 100000 runs to Parquet in memory (64-run parts, no file system): {:.2} s ({:.1} MB)",
+        "encode metrics of {n_write} runs to Parquet in memory (64-run parts, no file system): {:.2} s ({:.1} MB)",
         t.elapsed().as_secs_f64(),
         bytes as f64 / 1e6
     );
-    let p = plan(tmp.path(), 100_000, 1024);
+    let p = plan(tmp.path(), n_write, 1024);
     let l = Layout::new(tmp.path().join("write1024"));
-    let secs = write_dataset(&l, &p, false);
+    let t = Instant::now();
+    runner::run_shard(&p, &l, one_shard(2), &synthetic_run(false), &Quiet).unwrap();
+    let secs = t.elapsed().as_secs_f64();
     println!(
-        "write metrics of 100000 runs (1024-run parts, fsync each): {secs:.2} s ({:.0} runs/s)",
-        1e5 / secs
+        "write metrics of {n_write} runs through the engine (1024-run parts): {secs:.2} s ({:.0} runs/s)",
+        n_write as f64 / secs
     );
-    // 2. Resume scan of 1 000 000 runs (parts of 1024 runs; metrics only).
-    let p = plan(tmp.path(), 1_000_000, 1024);
+    // 3. Resume scan of n_scan runs (parts of 1024 runs; metrics only).
+    let p = plan(tmp.path(), n_scan, 1024);
     let l = Layout::new(tmp.path().join("scan"));
-    let gen_secs = write_dataset(&l, &p, false);
+    let gen_secs = write_direct(&l, &p);
     let t = Instant::now();
     let sc = store::scan(&l, p.total, &p.spec_hash, true).unwrap();
     let scan_secs = t.elapsed().as_secs_f64();
-    assert_eq!(sc.n_done, 1_000_000);
+    assert_eq!(sc.n_done, n_scan);
     println!(
-        "resume scan of 1000000 runs in {} parts: {scan_secs:.2} s (dataset written in {gen_secs:.1} s, {:.0} MB)",
+        "resume scan of {n_scan} runs in {} parts: {scan_secs:.2} s (dataset written in {gen_secs:.1} s, {:.0} MB)",
         sc.parts.len(),
         du(&l.root) as f64 / 1e6
     );
-    drop(l);
-    println!(
-        "peak RSS (VmHWM) after all benches: {} MB",
-        vm_hwm_kb().map_or("?".into(), |k| format!("{:.1}", k as f64 / 1024.0))
-    );
+    println!("peak RSS (VmHWM) after all benches: {} MB", vm_hwm_mb());
 }

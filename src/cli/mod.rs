@@ -17,6 +17,7 @@ macro_rules! outln {
 
 mod compact;
 mod info;
+mod k8s;
 mod modes;
 mod plan;
 mod resonances;
@@ -54,6 +55,8 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Write an sbatch array script that runs the shards of a sweep on a Slurm cluster.
     Slurm(slurm::SlurmArgs),
+    /// Write a Kubernetes Indexed Job manifest that runs the shards of a sweep.
+    K8s(k8s::K8sArgs),
     /// Print a schema: input formats `system`, `sweep`; dataset tables `runs`, `spectra`,
     /// `timeseries`.
     Schema {
@@ -120,6 +123,7 @@ pub fn main() -> ExitCode {
         Command::Resonances(a) => resonances::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Slurm(a) => slurm::run(&a),
+        Command::K8s(a) => k8s::run(&a),
         Command::Schema { which } => schema(&which),
         Command::Plan(a) => plan::run(&a),
         Command::Status(a) => status::run(&a),

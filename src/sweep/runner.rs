@@ -39,6 +39,10 @@ impl Progress for Quiet {
     fn run_done(&self, _: bool) {}
 }
 
+/// Threads committing complete batches: two, so that one batch is encoded while another waits
+/// for its fsyncs (independent of the worker count; they are idle unless runs are very fast).
+pub const COMMITTERS: usize = 2;
+
 /// Which part of the plan to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ShardSel {
@@ -231,10 +235,19 @@ where
     // materialised) and skip the done ones.
     let next = AtomicU64::new(range.start);
     let abort = AtomicBool::new(false);
-    let (tx, rx) = mpsc::channel::<RunRecord>();
+    // Bounded: when runs are faster than commits, workers wait instead of piling finished
+    // records up in memory (peak memory is set by the batch size and the thread count, not by
+    // the grid).
+    let (tx, rx) = mpsc::sync_channel::<RunRecord>(4 * opts.threads.max(1));
     let shard = opts.shard.index;
     let end = range.end;
-    let result: Result<(), StoreError> = std::thread::scope(|ts| {
+    // Committers: complete batches are committed by a few I/O threads, so the fsync latencies
+    // of different batches overlap (each batch keeps its own order: channel parts before the
+    // runs part). The queue is bounded, so at most COMMITTERS batches wait.
+    let (ctx, crx) = mpsc::sync_channel::<(String, Vec<RunRecord>)>(COMMITTERS);
+    let crx = std::sync::Mutex::new(crx);
+    let commit_err: std::sync::Mutex<Option<StoreError>> = std::sync::Mutex::new(None);
+    std::thread::scope(|ts| {
         let next = &next;
         let abort = &abort;
         let done = &done;
@@ -260,6 +273,26 @@ where
             });
             drop(tx);
         });
+        for _ in 0..COMMITTERS {
+            let (crx, commit_err, schemas) = (&crx, &commit_err, &schemas);
+            ts.spawn(move || {
+                loop {
+                    let job = crx.lock().expect("lock").recv();
+                    let Ok((name, v)) = job else { break };
+                    if commit_err.lock().expect("lock").is_some() {
+                        continue;
+                    }
+                    let refs: Vec<&RunRecord> = v.iter().collect();
+                    match store::commit_batch(layout, schemas, &name, &refs) {
+                        Ok(()) => progress.committed(v.len()),
+                        Err(e) => {
+                            abort.store(true, Ordering::Relaxed);
+                            commit_err.lock().expect("lock").get_or_insert(e);
+                        }
+                    }
+                }
+            });
+        }
         let mut open: HashMap<u64, (usize, Vec<RunRecord>)> = HashMap::new();
         for rec in rx.iter() {
             let failed = rec.outcome.is_err();
@@ -277,17 +310,17 @@ where
                 let first = v[0].grid_index;
                 let last = v[v.len() - 1].grid_index;
                 let name = store::part_name(shard, k, first, last);
-                let refs: Vec<&RunRecord> = v.iter().collect();
-                if let Err(e) = store::commit_batch(layout, &schemas, &name, &refs) {
-                    abort.store(true, Ordering::Relaxed);
-                    return Err(e);
+                if ctx.send((name, v)).is_err() {
+                    break;
                 }
-                progress.committed(v.len());
             }
         }
-        Ok(())
+        drop(ctx);
     });
-    result?;
+    // The scope has joined the committers: their first error, if any.
+    if let Some(e) = commit_err.into_inner().expect("lock") {
+        return Err(e.into());
+    }
     progress.finish();
     summary.failed_total = failed_before + summary.failed_now;
     summary.seconds = t0.elapsed().as_secs_f64();

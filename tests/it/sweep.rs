@@ -369,6 +369,21 @@ fn failed_runs_become_rows_and_the_sweep_goes_on() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    // stderr is not a terminal here: plain status lines (the first at the start, the last at
+    // the end; one every 30 s between).
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("fail.toml shard 0/1: 0/6 runs (0 done before)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("fail.toml shard 0/1: 6/6 runs (0 done before), "),
+        "{err}"
+    );
+    assert!(
+        err.contains("runs/s, ETA ") && err.contains(", 3 failed"),
+        "{err}"
+    );
     let rows = runs_rows(&out_dir);
     assert_eq!(rows.len(), 6);
     for (g, row) in &rows {
@@ -553,6 +568,17 @@ fn kill_9_at_random_moments_loses_nothing_and_duplicates_nothing() {
             kills += 1;
         }
         child.wait().unwrap();
+        // The table folders hold committed parts only: temporary files live in `.staging/`,
+        // so a reader's `runs/*.parquet` glob never matches a half-written file.
+        for t in ["runs", "spectra", "timeseries"] {
+            for e in std::fs::read_dir(out_dir.join(t)).into_iter().flatten() {
+                let n = e.unwrap().file_name().to_string_lossy().to_string();
+                assert!(
+                    gearsweep::sweep::store::parse_part_name(&n).is_some(),
+                    "{t}/{n} is not a committed part"
+                );
+            }
+        }
         // Whatever is committed is valid and has no duplicate (runs_rows panics on one).
         let got = runs_rows(&out_dir);
         if !got.is_empty() && got.len() < want.len() {
@@ -845,4 +871,209 @@ fn inline_system_errors_point_at_the_sweep_file() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains(&format!("inline-bad.toml:{line}:")), "{err}");
     assert!(err.contains("system.gears.sun.teeth"), "{err}");
+}
+
+/// A reader for the YAML subset `gearsweep k8s` writes (block mappings, block sequences of
+/// mappings, flow or scalar values, `#` comment lines): every `path = value` leaf, sequence
+/// items as `[i]`. Panics on a line that does not fit the indentation structure, so a broken
+/// nesting fails the test. (CI also parses the manifest with PyYAML and executes it.)
+fn yaml_leaves(text: &str) -> BTreeMap<String, String> {
+    let mut stack: Vec<(usize, String)> = vec![(0, String::new())];
+    let mut items: BTreeMap<String, usize> = BTreeMap::new();
+    let mut out = BTreeMap::new();
+    let mut pending: Option<(usize, String)> = None;
+    for (n, raw) in text.lines().enumerate() {
+        let body = raw.trim_start();
+        if body.is_empty() || body.starts_with('#') {
+            continue;
+        }
+        let indent = raw.len() - body.len();
+        if let Some((above, path)) = pending.take() {
+            assert!(indent > above, "line {}: `{raw}` should be nested", n + 1);
+            stack.push((indent, path));
+        }
+        while indent < stack.last().unwrap().0 {
+            stack.pop();
+        }
+        assert_eq!(
+            indent,
+            stack.last().unwrap().0,
+            "line {}: `{raw}` is indented inconsistently",
+            n + 1
+        );
+        let (mut prefix, mut key_indent, mut line) =
+            (stack.last().unwrap().1.clone(), indent, body);
+        if let Some(rest) = body.strip_prefix("- ") {
+            let i = items.entry(prefix.clone()).or_insert(0);
+            prefix = format!("{prefix}[{i}]");
+            *i += 1;
+            key_indent = indent + 2;
+            line = rest;
+            stack.push((key_indent, prefix.clone()));
+        }
+        let (k, v) = line
+            .split_once(':')
+            .unwrap_or_else(|| panic!("line {}: `{raw}` has no key", n + 1));
+        assert!(
+            !k.is_empty()
+                && k.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || "./-_".contains(c)),
+            "line {}: odd key `{k}`",
+            n + 1
+        );
+        let path = if prefix.is_empty() {
+            k.to_string()
+        } else {
+            format!("{prefix}.{k}")
+        };
+        match v.trim() {
+            "" => pending = Some((key_indent, path)),
+            v => assert!(
+                out.insert(path.clone(), v.to_string()).is_none(),
+                "line {}: `{path}` twice",
+                n + 1
+            ),
+        }
+    }
+    assert!(pending.is_none(), "the manifest ends with an empty block");
+    out
+}
+
+#[test]
+fn k8s_writes_an_indexed_job_manifest() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("job.yaml");
+    let out = bin()
+        .current_dir(root())
+        .args([
+            "k8s",
+            "sweeps/quick.toml",
+            "--out",
+            "results/quick",
+            "--shards",
+            "4",
+            "--parallel",
+            "2",
+            "--image",
+            "ghcr.io/example/gearsweep:0.1",
+            "--cpu",
+            "2",
+            "--memory",
+            "2Gi",
+            "-o",
+            s(&file),
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&file).unwrap();
+    let y = yaml_leaves(&text);
+    let get = |k: &str| {
+        y.get(k)
+            .map(String::as_str)
+            .unwrap_or_else(|| panic!("no `{k}` in {y:#?}"))
+    };
+    assert_eq!(get("apiVersion"), "batch/v1");
+    assert_eq!(get("kind"), "Job");
+    assert_eq!(get("metadata.name"), "\"gearsweep-quick\"");
+    assert_eq!(get("spec.completionMode"), "Indexed");
+    assert_eq!(get("spec.completions"), "4");
+    assert_eq!(get("spec.parallelism"), "2");
+    assert_eq!(get("spec.backoffLimitPerIndex"), "3");
+    assert_eq!(get("spec.podFailurePolicy.rules[0].action"), "FailJob");
+    assert_eq!(
+        get("spec.podFailurePolicy.rules[0].onExitCodes.values"),
+        "[2]"
+    );
+    assert_eq!(get("spec.podFailurePolicy.rules[1].action"), "FailIndex");
+    assert_eq!(
+        get("spec.podFailurePolicy.rules[1].onExitCodes.values"),
+        "[3]"
+    );
+    let pod = "spec.template.spec";
+    assert_eq!(get(&format!("{pod}.restartPolicy")), "Never");
+    let c = format!("{pod}.containers[0]");
+    assert_eq!(
+        get(&format!("{c}.image")),
+        "\"ghcr.io/example/gearsweep:0.1\""
+    );
+    assert_eq!(
+        get(&format!("{c}.command")),
+        r#"["gearsweep", "run", "sweeps/quick.toml", "--out", "results/quick", "--shards", "4", "--threads", "2"]"#
+    );
+    assert_eq!(get(&format!("{c}.resources.limits.cpu")), "\"2\"");
+    assert_eq!(get(&format!("{c}.resources.requests.memory")), "\"2Gi\"");
+    // The volume the pods share: mounted at the working directory, backed by the claim.
+    let mount = get(&format!("{c}.volumeMounts[0].mountPath"));
+    assert_eq!(get(&format!("{c}.workingDir")), mount);
+    assert_eq!(
+        get(&format!("{c}.volumeMounts[0].name")),
+        get(&format!("{pod}.volumes[0].name"))
+    );
+    assert_eq!(
+        get(&format!("{pod}.volumes[0].persistentVolumeClaim.claimName")),
+        "\"gearsweep-data\""
+    );
+    // No environment entry: Kubernetes sets JOB_COMPLETION_INDEX, which `run` reads.
+    assert!(!text.contains("SLURM_ARRAY_TASK_COUNT") && !y.keys().any(|k| k.contains(".env")));
+    // Stdout without -o; bad input is exit 2 naming the flag, nothing written.
+    let out = bin()
+        .current_dir(root())
+        .args([
+            "k8s",
+            "sweeps/quick.toml",
+            "--out",
+            "r",
+            "--shards",
+            "2",
+            "--image",
+            "i:1",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert_eq!(
+        yaml_leaves(&String::from_utf8_lossy(&out.stdout))["spec.parallelism"],
+        "2"
+    );
+    let bad_sweep = write(dir.path(), "bad.toml", "name = \"b\"\n[axes\n");
+    for (args, what) in [
+        (vec!["--memory", "2GB"], "--memory"),
+        (vec!["--shards", "0"], "--shards"),
+        (vec!["--cpu", "0"], "--cpu"),
+        (vec!["--pvc", "Data_1"], "--pvc"),
+        (vec!["--name", "Big Job"], "--name"),
+        (vec!["--mount", "data"], "--mount"),
+        (vec!["--sweep", s(&bad_sweep)], "bad.toml:2:"),
+    ] {
+        let target = dir.path().join("bad.yaml");
+        let mut a = vec![
+            "k8s",
+            "sweeps/quick.toml",
+            "--out",
+            "r",
+            "--image",
+            "i:1",
+            "-o",
+            s(&target),
+        ];
+        let mut extra = args.clone();
+        if extra[0] == "--sweep" {
+            a[1] = extra[1];
+            extra.clear();
+        }
+        if !extra.contains(&"--shards") {
+            a.extend(["--shards", "2"]);
+        }
+        a.extend(extra);
+        let o = bin().current_dir(root()).args(&a).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{a:?}: {err}");
+        assert!(err.contains(what), "{a:?}: expected `{what}` in {err}");
+        assert!(!target.exists(), "{a:?}: wrote the manifest");
+    }
 }
