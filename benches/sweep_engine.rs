@@ -11,11 +11,11 @@
 //!    run function, 64-run parts, every part fsynced; target ≤ 5 s), and the same rows encoded
 //!    in memory only and committed as 1 024-run parts;
 //! 3. the resume scan of a 1 000 000-run dataset (target ≤ 10 s);
-//! 4. the peak RSS (VmHWM) after a sweep of 2 000 runs and after one of 200 000 (bounded by
-//!    the batch size: the second must not grow with the grid).
+//! 4. the peak RSS (VmHWM) after sweeps of 500, 5 000 and 50 000 runs (bounded by the batch
+//!    size: the last two must not differ).
 //!
 //! `cargo bench --bench sweep_engine -- --quick` runs the same measurements at a tenth of the
-//! sizes (overhead on shard 0 of 12 of quick.toml), in well under a minute, for CI.
+//! sizes (overhead on shard 1 of 8 of quick.toml: 12 rigid-ring runs), in well under a minute, for CI.
 //! Inputs are seeded (SplitMix64); figures go to docs/PERFORMANCE.md.
 
 use std::path::Path;
@@ -203,52 +203,36 @@ fn overhead(tmp: &Path, shard: ShardSel) {
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let (n_write, n_scan, n_rss) = if quick {
-        (10_000, 100_000, 20_000)
+        (10_000, 100_000, 5_000)
     } else {
-        (100_000, 1_000_000, 200_000)
+        (100_000, 1_000_000, 50_000)
     };
     let tmp = tempfile::tempdir().unwrap();
     println!(
         "sweep_engine bench ({} mode)",
         if quick { "--quick" } else { "full" }
     );
-    // 4. Peak RSS: a small sweep, then one 100 times larger (same batch size, 2 threads,
+    // 4. Peak RSS after sweeps of n/100, n/10 and n runs (same batch size, 2 threads,
     // zero-cost run function with one 256-bin spectrum per run). Measured first, before the
-    // other benches raise the high-water mark.
-    let p = plan(tmp.path(), n_rss / 100, 64);
-    runner::run_shard(
-        &p,
-        &Layout::new(tmp.path().join("rss-small")),
-        one_shard(2),
-        &synthetic_run(true),
-        &Quiet,
-    )
-    .unwrap();
-    let small = vm_hwm_mb();
-    let p = plan(tmp.path(), n_rss, 64);
-    runner::run_shard(
-        &p,
-        &Layout::new(tmp.path().join("rss-big")),
-        one_shard(2),
-        &synthetic_run(true),
-        &Quiet,
-    )
-    .unwrap();
+    // other benches raise the high-water mark; bounded memory shows as equal figures for the
+    // last two.
+    let mut hwm = Vec::new();
+    for n in [n_rss / 100, n_rss / 10, n_rss] {
+        let p = plan(tmp.path(), n, 64);
+        let l = Layout::new(tmp.path().join(format!("rss-{n}")));
+        runner::run_shard(&p, &l, one_shard(2), &synthetic_run(true), &Quiet).unwrap();
+        std::fs::remove_dir_all(&l.root).unwrap();
+        hwm.push(format!("{n} runs: {} MB", vm_hwm_mb()));
+    }
     println!(
-        "peak RSS (VmHWM) after a {}-run sweep: {small} MB; after a {n_rss}-run sweep: {} MB (64-run batches, 2 threads)",
-        n_rss / 100,
-        vm_hwm_mb()
+        "peak RSS (VmHWM) after sweeps of {} (64-run batches, 2 threads, spectra on)",
+        hwm.join(", then ")
     );
-    let tmp_path = tmp.path().to_path_buf();
-    std::fs::remove_dir_all(tmp_path.join("rss-big")).unwrap();
     // 1. Engine overhead.
     overhead(
         tmp.path(),
         if quick {
-            ShardSel {
-                index: 0,
-                count: 12,
-            }
+            ShardSel { index: 1, count: 8 }
         } else {
             ShardSel { index: 0, count: 1 }
         },
