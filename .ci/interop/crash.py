@@ -106,7 +106,7 @@ def main():
                                        capture_output=True, text=True).stdout) \
             if Path(d, "sweep.json").exists() else {"done": 0}
         left = max(0.0, 1 - st["done"] / total)
-        time.sleep(rng.uniform(0.0, 0.5) * left * t_ref / 2)
+        time.sleep(rng.uniform(0.05, 0.9) * left * t_ref / 2)
         if p.poll() is None:
             p.send_signal(signal.SIGKILL)
             p.wait()
