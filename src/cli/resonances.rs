@@ -7,11 +7,9 @@
 use serde_json::json;
 
 use super::{Failure, SystemArgs, load_system, print_json};
-use crate::model::lumped::LumpedModel;
 use crate::model::raw::Phasing;
 use crate::model::ring::{self, RingMode};
-use crate::post::resonance::{self, Convention, MapSet, Resonance, SystemMode};
-use crate::solve::modal;
+use crate::post::resonance::{self, Convention, MapSet, Resonance};
 
 /// Arguments of `resonances`.
 #[derive(Debug, clap::Args)]
@@ -76,38 +74,14 @@ pub(super) fn run(a: &ResonancesArgs) -> Result<(), Failure> {
     let (map_modes, ring_frequencies): (&[RingMode], &str) = match convention {
         Convention::Paper => (&ring_model.modes, "free-ring"),
         Convention::MovingLoad => {
-            let mut coupled_sys = sys.clone();
-            coupled_sys.ring_model = Some(ring_model.clone());
-            let (s, r) = crate::post::run::cycle_tables(&coupled_sys)
+            coupled_modes = resonance::coupled_ring_modes(&sys, &ring_model)
                 .map_err(|e| Failure::Engine(anyhow::anyhow!("{e}")))?;
-            let dyn_modes = crate::post::run::ring_modes(&coupled_sys).unwrap_or_default();
-            let d = crate::solve::dynamics::assemble(&coupled_sys, s, r, Some(&dyn_modes))
-                .map_err(|e| Failure::Engine(e.into()))?;
-            let f = crate::solve::coupled::ring_mode_frequencies(&d)
-                .map_err(|e| Failure::Engine(e.into()))?;
-            coupled_modes = ring_model
-                .modes
-                .iter()
-                .zip(f)
-                .map(|(m, f)| RingMode {
-                    frequency_hz: f,
-                    ..m.clone()
-                })
-                .collect();
             (&coupled_modes, "coupled")
         }
     };
 
-    let lumped = LumpedModel::new(&sys);
-    let modal = modal::analyse(&lumped, 0.0).map_err(|e| Failure::Engine(e.into()))?;
-    let system_modes: Vec<SystemMode> = modal
-        .groups
-        .iter()
-        .map(|g| SystemMode {
-            frequency_hz: g.frequency_hz,
-            class: g.class,
-        })
-        .collect();
+    let system_modes =
+        resonance::lumped_system_modes(&sys).map_err(|e| Failure::Engine(e.into()))?;
     let set = MapSet {
         sun_teeth: gears.sun.teeth,
         ring_teeth: gears.ring.teeth,

@@ -258,16 +258,8 @@ mod tests {
     #[test]
     fn iso_tr_6336_30_example_1() {
         let r = iso6336_method_b(&IsoInput {
-            z1: 17,
-            z2: Some(103),
-            x1: 0.145,
-            x2: 0.0,
-            alpha_n: 20f64.to_radians(),
-            beta: 15.8f64.to_radians(),
-            rack_dedendum: 1.4,
-            cm: 0.8,
-            cr: 1.0,
             contact_ratio: 1.0,
+            ..tr_6336_30_example_1()
         });
         let rel = |a: f64, b: f64| ((a - b) / b).abs();
         assert!(rel(r.zn1, 18.905) < 5e-4, "z_n1 = {}", r.zn1);
@@ -288,18 +280,7 @@ mod tests {
             (eps - eps_implied).abs() < 1e-3,
             "ε_α = {eps} vs {eps_implied}"
         );
-        let r = iso6336_method_b(&IsoInput {
-            z1: 17,
-            z2: Some(103),
-            x1: 0.145,
-            x2: 0.0,
-            alpha_n: 20f64.to_radians(),
-            beta: 15.8f64.to_radians(),
-            rack_dedendum: 1.4,
-            cm: 0.8,
-            cr: 1.0,
-            contact_ratio: eps,
-        });
+        let r = iso6336_method_b(&tr_6336_30_example_1());
         let rel = ((r.c_gamma_alpha - 17.46485) / 17.46485).abs();
         assert!(rel < 5e-4, "c_γα = {} (ε_α = {eps})", r.c_gamma_alpha);
         // Per face width b = 100 mm: c_γα b in N/m.

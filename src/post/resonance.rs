@@ -300,6 +300,47 @@ pub struct SystemMode {
     pub class: ModeClass,
 }
 
+/// The lumped system modes of `sys` at Ω_c = 0 (one per frequency group) as map inputs.
+pub fn lumped_system_modes(
+    sys: &crate::model::system::System,
+) -> Result<Vec<SystemMode>, crate::solve::modal::ModalError> {
+    let lumped = crate::model::lumped::LumpedModel::new(sys);
+    let modal = crate::solve::modal::analyse(&lumped, 0.0)?;
+    Ok(modal
+        .groups
+        .iter()
+        .map(|g| SystemMode {
+            frequency_hz: g.frequency_hz,
+            class: g.class,
+        })
+        .collect())
+}
+
+/// The ring modes of `ring_model` with each frequency replaced by that of the coupled mode
+/// carrying most of its kinetic energy (`solve::coupled::ring_mode_frequencies`, the planetary
+/// set at mean mesh stiffness): the frequencies the `moving-load` convention uses.
+pub fn coupled_ring_modes(
+    sys: &crate::model::system::System,
+    ring_model: &crate::model::ring::RingModel,
+) -> Result<Vec<RingMode>, String> {
+    let mut coupled_sys = sys.clone();
+    coupled_sys.ring_model = Some(ring_model.clone());
+    let (s, r) = crate::post::run::cycle_tables(&coupled_sys).map_err(|e| e.to_string())?;
+    let dyn_modes = crate::post::run::ring_modes(&coupled_sys).unwrap_or_default();
+    let d = crate::solve::dynamics::assemble(&coupled_sys, s, r, Some(&dyn_modes))
+        .map_err(|e| e.to_string())?;
+    let f = crate::solve::coupled::ring_mode_frequencies(&d).map_err(|e| e.to_string())?;
+    Ok(ring_model
+        .modes
+        .iter()
+        .zip(f)
+        .map(|(m, f)| RingMode {
+            frequency_hz: f,
+            ..m.clone()
+        })
+        .collect())
+}
+
 /// Frequencies below this (Hz) are rigid-body modes and left out of the map.
 pub const RIGID_BODY_HZ: f64 = 1e-3;
 

@@ -9,11 +9,10 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::model::lumped::LumpedModel;
 use crate::model::ring::{self, RingMode, RingModel};
 use crate::model::system::System;
 use crate::post::resonance::{self, Convention, MapSet, Resonance, SystemMode};
-use crate::solve::modal::{self, ModeClass};
+use crate::solve::modal::ModeClass;
 use crate::source::SourceMap;
 use crate::sweep::keypath;
 use crate::sweep::plan::{Plan, raw_from_table};
@@ -152,34 +151,8 @@ pub fn predict(sys: &System, plan: &Plan) -> Result<Predictions, String> {
     let ring_model: RingModel = ring::load_modes(sys, &read)
         .map_err(|e| e.to_string())?
         .ok_or("the system names no ring modes (ring.modes_file or ring.source)")?;
-    // Coupled frequencies: the same computation as `gearsweep resonances --convention
-    // moving-load` (src/cli/resonances.rs).
-    let mut coupled_sys = sys.clone();
-    coupled_sys.ring_model = Some(ring_model.clone());
-    let (s, r) = crate::post::run::cycle_tables(&coupled_sys).map_err(|e| e.to_string())?;
-    let dyn_modes = crate::post::run::ring_modes(&coupled_sys).unwrap_or_default();
-    let d = crate::solve::dynamics::assemble(&coupled_sys, s, r, Some(&dyn_modes))
-        .map_err(|e| e.to_string())?;
-    let f = crate::solve::coupled::ring_mode_frequencies(&d).map_err(|e| e.to_string())?;
-    let coupled_modes: Vec<RingMode> = ring_model
-        .modes
-        .iter()
-        .zip(f)
-        .map(|(m, f)| RingMode {
-            frequency_hz: f,
-            ..m.clone()
-        })
-        .collect();
-    let lumped = LumpedModel::new(sys);
-    let modal = modal::analyse(&lumped, 0.0).map_err(|e| e.to_string())?;
-    let system_modes: Vec<SystemMode> = modal
-        .groups
-        .iter()
-        .map(|g| SystemMode {
-            frequency_hz: g.frequency_hz,
-            class: g.class,
-        })
-        .collect();
+    let coupled_modes = resonance::coupled_ring_modes(sys, &ring_model)?;
+    let system_modes = resonance::lumped_system_modes(sys).map_err(|e| e.to_string())?;
     let set = MapSet {
         sun_teeth: gears.sun.teeth,
         ring_teeth: gears.ring.teeth,

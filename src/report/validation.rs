@@ -254,29 +254,6 @@ fn geometry(t: &mut Table) {
     t.text("\n");
 }
 
-/// Lin & Parker (1999) Table (benchmarks.md §2): (N, rotational, translational, planet).
-type LpRow = (usize, [f64; 6], [f64; 6], [f64; 3]);
-const LIN_PARKER: [LpRow; 3] = [
-    (
-        3,
-        [0.0, 1475.7, 1930.3, 2658.3, 7462.8, 11775.3],
-        [743.2, 1102.4, 1896.0, 2276.4, 6986.3, 9647.9],
-        [0.0; 3],
-    ),
-    (
-        4,
-        [0.0, 1536.6, 1970.6, 2625.7, 7773.6, 13071.1],
-        [727.0, 1091.0, 1892.8, 2342.5, 7189.9, 10437.6],
-        [1808.2, 5963.8, 6981.7],
-    ),
-    (
-        5,
-        [0.0, 1567.4, 2006.1, 2614.8, 8065.4, 14253.1],
-        [710.0, 1072.0, 1888.1, 2425.3, 7382.4, 11172.3],
-        [1808.2, 5963.8, 6981.7],
-    ),
-];
-
 fn lin_parker(t: &mut Table) -> Result<(), ValidationError> {
     t.text(
         "## 2. Lin & Parker (1999) natural frequencies\n\n\
@@ -295,7 +272,7 @@ fn lin_parker(t: &mut Table) -> Result<(), ValidationError> {
         "source",
         "status",
     ]);
-    for (n, rot, tr, pl) in LIN_PARKER {
+    for (n, rot, tr, pl) in samples::LIN_PARKER_1999_FREQUENCIES {
         let sys = samples::lin_parker_1999(n);
         let res =
             modal::analyse(&LumpedModel::new(&sys), 0.0).map_err(|e| ValidationError::Modal {
