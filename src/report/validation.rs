@@ -160,6 +160,21 @@ pub fn render() -> Result<Document, ValidationError> {
     convergence(&mut t)?;
     selection(&mut t)?;
     rigid_equals_modal(&mut t)?;
+    t.text(
+        "## 12. The paper's Fig. 12: peaks against the predicted resonances\n\n\
+         Not recomputed here: it needs the 4 146-run dataset of `sweeps/paper-fig12.toml` (about \
+         10 minutes on 2 cores). `gearsweep run sweeps/paper-fig12.toml --out DIR` then \
+         `gearsweep report DIR` tabulates, for every curve, each predicted resonance of the \
+         `moving-load` map (and the system modes for the rigid ring) with the nearest peak \
+         within 3 % or why there is none (selection rule, damping, grid); the measured table of \
+         2026-12-13 is in docs/REPORT.md. Excitable moving-load resonances found within 3 %: \
+         e.g. N = 3 3ND− 1065.7 rpm → peak at 1060 rpm (external mesh), N = 4 2ND+ 1381.0 → \
+         1380, N = 5 7ND− 3147.9 → 3140. Against the paper's convention: the external-mesh 3ND \
+         peak of N = 3 is at 1060 rpm, 0.5 % from our moving-load 1065.7 and 1.4 % from the \
+         paper's 1045.7 rpm; on the internal mesh the two travelling-wave lines (1026.9, 1065.7) \
+         merge into one peak at 1050 rpm, which the 10 rpm grid and 2 % modal damping do not \
+         resolve.\n\n",
+    );
     let _ = writeln!(
         t.out,
         "\n---\n{} checks, {} outside tolerance.",
