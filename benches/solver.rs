@@ -212,7 +212,19 @@ fn main() {
         let out = simulate(&sys, &OutputOptions::default()).expect("reference run");
         let steps = out.f64("steps");
         let name = format!("reference run N=3 {ring}");
-        if let Some(t) = b.run(&name, "ms", 1.0, || {
+        // Cold: the PEM tables computed as in a single `gearsweep simulate`.
+        if let Some(t) = b.run(&format!("{name}, cold"), "ms", 1.0, || {
+            gearsweep::model::pem::clear_pem_cache();
+            black_box(simulate(&sys, &OutputOptions::default()).expect("run"));
+        }) {
+            println!(
+                "{:<44} {steps} steps, {:.3} us/step (whole run / steps)",
+                "",
+                t * 1e6 / steps
+            );
+        }
+        // In a sweep: the PEM tables from the memo of an earlier run.
+        if let Some(t) = b.run(&format!("{name}, in a sweep"), "ms", 1.0, || {
             black_box(simulate(&sys, &OutputOptions::default()).expect("run"));
         }) {
             println!(
@@ -226,20 +238,36 @@ fn main() {
     // 3. Mesh stiffness: the PEM table of one mesh cycle (once per run) and one interpolated
     //    evaluation (per mesh, per stage time).
     let sys = reference(3, "rigid");
-    b.run("pem table sun-planet (256 samples)", "ms", 1.0, || {
-        black_box(gearsweep::model::pem::pem_for_system(
-            &sys,
-            MeshKind::SunPlanet,
-            PEM_SAMPLES,
-        ));
-    });
-    b.run("pem table ring-planet (256 samples)", "ms", 1.0, || {
-        black_box(gearsweep::model::pem::pem_for_system(
-            &sys,
-            MeshKind::RingPlanet,
-            PEM_SAMPLES,
-        ));
-    });
+    for (kind, internal, name) in [
+        (MeshKind::SunPlanet, false, "sun-planet"),
+        (MeshKind::RingPlanet, true, "ring-planet"),
+    ] {
+        let pair = gearsweep::model::pem::pem_pair_for_system(&sys, kind).expect("gears");
+        b.run(
+            &format!("pem table {name} (256 samples)"),
+            "ms",
+            1.0,
+            || {
+                black_box(gearsweep::model::pem::pem_cycle_uncached(
+                    &pair,
+                    internal,
+                    PEM_SAMPLES,
+                ));
+            },
+        );
+    }
+    b.run(
+        "pem table, memo hit (a sweep's later runs)",
+        "us",
+        1.0,
+        || {
+            black_box(gearsweep::model::pem::pem_for_system(
+                &sys,
+                MeshKind::RingPlanet,
+                PEM_SAMPLES,
+            ));
+        },
+    );
     let (table, _) = cycle_tables(&sys).expect("tables");
     let mut seed = 12_345u64;
     let taus: Vec<f64> = (0..1024).map(|_| 100.0 * uniform(&mut seed)).collect();

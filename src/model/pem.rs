@@ -427,7 +427,53 @@ fn pair_stiffness(p: &PemPair, loa: &Loa, t1: &Tooth, t2: &Tooth, kh: f64, s: f6
     1.0 / (1.0 / kh + c1.total() + c2.total())
 }
 
+/// Entries kept by [`pem_cycle`]'s process-wide memo (a sweep asks for a few pairs: one per
+/// mesh kind, load and geometry on its grid).
+pub const PEM_CACHE_ENTRIES: usize = 32;
+
+/// Memo of [`pem_cycle_uncached`] by input (the most recent [`PEM_CACHE_ENTRIES`]). A PEM
+/// table costs 5–10 ms and depends only on the pair, its load and the sample count, not on
+/// speed, errors or the solver settings: the runs of a sweep over those axes share it. The
+/// lock is held only to look up and to insert, not while computing (two workers that miss
+/// at once both compute the same table; the second insert is skipped).
+static PEM_CACHE: std::sync::Mutex<Vec<(PemPair, bool, usize, MeshCycle)>> =
+    std::sync::Mutex::new(Vec::new());
+
 fn pem_cycle(p: &PemPair, internal: bool, samples: usize) -> MeshCycle {
+    let hit =
+        |c: &(PemPair, bool, usize, MeshCycle)| c.0 == *p && c.1 == internal && c.2 == samples;
+    {
+        let cache = PEM_CACHE
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(c) = cache.iter().find(|c| hit(c)) {
+            return c.3.clone();
+        }
+    }
+    let cycle = pem_cycle_uncached(p, internal, samples);
+    let mut cache = PEM_CACHE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    if !cache.iter().any(hit) {
+        if cache.len() >= PEM_CACHE_ENTRIES {
+            cache.remove(0);
+        }
+        cache.push((*p, internal, samples, cycle.clone()));
+    }
+    cycle
+}
+
+/// Empty [`pem_cycle`]'s memo (benchmarks of a cold run).
+pub fn clear_pem_cache() {
+    PEM_CACHE
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner)
+        .clear();
+}
+
+/// The PEM mesh cycle of `p` computed afresh ([`pem_external`] / [`pem_internal`] without the
+/// memo): gear 2 internal when `internal`, `samples` uniform samples.
+pub fn pem_cycle_uncached(p: &PemPair, internal: bool, samples: usize) -> MeshCycle {
     let n = samples.max(4);
     let t1 = Tooth::new(&p.gear1, p.pressure_angle, false);
     let t2 = Tooth::new(&p.gear2, p.pressure_angle, internal);

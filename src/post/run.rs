@@ -185,16 +185,19 @@ pub fn rim_stats(s: &Solved) -> Option<RimStats> {
         .filter(|&j| r.kinds[j] == MeshKind::RingPlanet)
         .map(|j| (r.planets[j], metrics::mean(&r.column(&r.force, j))))
         .collect();
+    // Quasi-static rim under the mean loads: Σ_k probe_k Σ_p −F̄_p G_kp(t) / K_kk, the
+    // gradients of all modes from one sin_cos per planet (RingCoupling::gradients_into).
+    let weight: Vec<f64> = (0..nm)
+        .map(|k| ring.probe(k) / d.k_lin[(ring.first + k) * d.n + ring.first + k])
+        .collect();
+    let (mut g, mut dg) = (vec![0.0; nm], vec![0.0; nm]);
+    let mut cs = vec![0.0; 2 * (ring.max_order + 1)];
     let mut qs = vec![0.0; r.samples];
     for (i, w) in qs.iter_mut().enumerate() {
         let t = r.t0 + i as f64 * r.dt;
-        for k in 0..nm {
-            let stiff = d.k_lin[(ring.first + k) * d.n + ring.first + k];
-            let qk: f64 = f_mean
-                .iter()
-                .map(|&(p, f)| -f * ring.gradient(k, p, t).0 / stiff)
-                .sum();
-            *w += ring.probe(k) * qk;
+        for &(p, f) in &f_mean {
+            ring.gradients_into(p, t, &mut g, &mut dg, &mut cs);
+            *w -= f * g.iter().zip(&weight).map(|(a, b)| a * b).sum::<f64>();
         }
     }
     let fl: Vec<f64> = r.rim.iter().zip(&qs).map(|(a, b)| a - b).collect();

@@ -15,6 +15,7 @@ use crate::model::excitation::MeshError;
 use crate::model::lumped::{Dofs, LumpedModel, MeshKind, add_rank_one};
 use crate::model::system::System;
 use crate::solve::modal;
+use crate::solve::start::{StartPlan, start_plan};
 
 /// Errors of a run's solver.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -254,21 +255,49 @@ impl RingCoupling {
     ) {
         let th = self.angles[planet] + self.omega_c * t;
         let (s1, c1) = th.sin_cos();
+        self.gradients_from(c1, s1, g, dg, cs);
+    }
+
+    /// [`RingCoupling::gradients_into`] from (cos θ_n, sin θ_n) of the planet's angle
+    /// θ_n = ψ_n + Ω_c t.
+    #[inline]
+    pub fn gradients_from(&self, c1: f64, s1: f64, g: &mut [f64], dg: &mut [f64], cs: &mut [f64]) {
         let (cm, sm) = cs.split_at_mut(self.max_order + 1);
-        cm[0] = 1.0;
-        sm[0] = 0.0;
-        for m in 1..=self.max_order {
-            cm[m] = cm[m - 1] * c1 - sm[m - 1] * s1;
-            sm[m] = sm[m - 1] * c1 + cm[m - 1] * s1;
-        }
+        Self::powers(c1, s1, cm, sm);
         for (k, cf) in self.coef.iter().enumerate() {
-            let (c, s) = (cm[cf.order], sm[cf.order]);
-            // cos(mθ − mθ_o), sin(mθ − mθ_o).
-            let cp = c * cf.cos_o + s * cf.sin_o;
-            let sp = s * cf.cos_o - c * cf.sin_o;
+            let (cp, sp) = Self::phase(cf, cm, sm);
             g[k] = cf.a * cp + cf.b * sp;
             dg[k] = cf.m_omega * (cf.b * cp - cf.a * sp);
         }
+    }
+
+    /// cos φ_k, sin φ_k (φ_k = m_k(θ − θ_o,k)) of every mode from (cos θ, sin θ) into `c`, `s`;
+    /// `cs` is scratch as for [`RingCoupling::gradients_into`].
+    #[inline]
+    pub fn phases_from(&self, c1: f64, s1: f64, c: &mut [f64], s: &mut [f64], cs: &mut [f64]) {
+        let (cm, sm) = cs.split_at_mut(self.max_order + 1);
+        Self::powers(c1, s1, cm, sm);
+        for (k, cf) in self.coef.iter().enumerate() {
+            (c[k], s[k]) = Self::phase(cf, cm, sm);
+        }
+    }
+
+    /// cos mθ, sin mθ for m = 0..len by de Moivre's recurrence.
+    #[inline]
+    fn powers(c1: f64, s1: f64, cm: &mut [f64], sm: &mut [f64]) {
+        cm[0] = 1.0;
+        sm[0] = 0.0;
+        for m in 1..cm.len() {
+            cm[m] = cm[m - 1] * c1 - sm[m - 1] * s1;
+            sm[m] = sm[m - 1] * c1 + cm[m - 1] * s1;
+        }
+    }
+
+    /// cos(mθ − mθ_o), sin(mθ − mθ_o) of one mode from the powers.
+    #[inline]
+    fn phase(cf: &RingModeCoef, cm: &[f64], sm: &[f64]) -> (f64, f64) {
+        let (c, s) = (cm[cf.order], sm[cf.order]);
+        (c * cf.cos_o + s * cf.sin_o, s * cf.cos_o - c * cf.sin_o)
     }
 
     /// Radial rim displacement of mode k per unit modal coordinate at the probe angle.
@@ -321,6 +350,32 @@ pub struct TimeTerms {
     scratch: Vec<f64>,
 }
 
+/// Tables and phasors of [`Dynamics::eval_time_grid`] for one fixed step (built by
+/// [`Dynamics::time_grid`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeGrid {
+    /// Half step h/2 (s).
+    half: f64,
+    /// Half steps per mesh cycle (0: not a whole number, no tables).
+    period: usize,
+    /// Per mesh (row-major mesh × period): stiffness, error, its rate, impact.
+    k: Vec<f64>,
+    e: Vec<f64>,
+    e_dot: Vec<f64>,
+    impact: Vec<f64>,
+    /// Phasors of the sinusoidal errors at the next index (mesh by mesh), and their rotation
+    /// per half step.
+    sin_z: Vec<(f64, f64)>,
+    sin_rot: Vec<(f64, f64)>,
+    /// cos φ_kn, sin φ_kn of every ring mode k at every planet n (φ = m(θ_n − θ_o), planets ×
+    /// modes row-major) at the next index, and each mode's rotation e^{i m Ω_c h/2}.
+    ring_c: Vec<f64>,
+    ring_s: Vec<f64>,
+    ring_rot: Vec<(f64, f64)>,
+    /// The index the phasors stand at.
+    next: usize,
+}
+
 /// Contact force law (docs/SOLVER.md): F = max(0, k δ + c δ̇) in contact (δ > 0); with a
 /// backlash b, back-side contact F = min(0, k (δ + b) + c δ̇) for δ < −b; otherwise 0 (contact
 /// loss). Returns (force, lost).
@@ -364,9 +419,9 @@ pub struct Dynamics {
     pub natural_hz: Vec<f64>,
     /// Slowest modal decay rate min_k ζ_k ω_k (1/s) of the non-rigid modes.
     pub slowest_decay: f64,
-    /// Each non-rigid mode's decay rate and share of the start transient
-    /// ([`start_transients`]); the transient length is planned from these.
-    pub mode_transients: Vec<ModeTransient>,
+    /// Where the integration starts and the free vibration that start leaves in each mode
+    /// ([`crate::solve::start::start_plan`]); the transient length is planned from it.
+    pub start: StartPlan,
     /// Ring modes and their coupling (`None` for a rigid ring).
     pub ring: Option<RingCoupling>,
     /// The linear part in compressed rows for the hot path: row i spans
@@ -494,29 +549,11 @@ impl Dynamics {
     pub fn eval_time(&self, t: f64, tt: &mut TimeTerms) {
         tt.t = t;
         for (j, m) in self.meshes.iter().enumerate() {
-            let tau = self.f_mesh * t - m.lag;
-            let (k, e_te, de_te) = self.cycles[m.cycle].eval(tau);
-            let mut e = e_te;
-            let mut e_dot = de_te * self.f_mesh;
+            let (k, mut e, mut e_dot, impact) = self.cycle_terms(j, self.f_mesh * t - m.lag);
             for s in &m.sinusoids {
                 let (sn, cs) = (s.w * t + s.phi).sin_cos();
                 e += s.a * sn;
                 e_dot += s.a * s.w * cs;
-            }
-            if !m.mesh_error.amplitude.is_empty() {
-                let (me, dme) = m.mesh_error.eval(tau);
-                e += me;
-                e_dot += dme * self.f_mesh;
-            }
-            let mut impact = 0.0;
-            if !m.impact.is_empty() {
-                impact = m.impact_mean;
-                let (s1, c1) = (2.0 * PI * tau).sin_cos();
-                let (mut c, mut s) = (c1, s1);
-                for &(a, b) in &m.impact {
-                    impact += a * c + b * s;
-                    (c, s) = (c * c1 - s * s1, s * c1 + c * s1);
-                }
             }
             tt.k[j] = k;
             tt.e[j] = e;
@@ -536,6 +573,166 @@ impl Dynamics {
                 );
             }
         }
+    }
+
+    /// The time-only terms of mesh `j` that are periodic in its mesh cycle, at phase τ:
+    /// (stiffness, transmission error plus mesh-cycle error, its rate, meshing-impact force
+    /// while in contact).
+    #[inline]
+    fn cycle_terms(&self, j: usize, tau: f64) -> (f64, f64, f64, f64) {
+        let m = &self.meshes[j];
+        let (k, e_te, de_te) = self.cycles[m.cycle].eval(tau);
+        let mut e = e_te;
+        let mut e_dot = de_te * self.f_mesh;
+        if !m.mesh_error.amplitude.is_empty() {
+            let (me, dme) = m.mesh_error.eval(tau);
+            e += me;
+            e_dot += dme * self.f_mesh;
+        }
+        let mut impact = 0.0;
+        if !m.impact.is_empty() {
+            impact = m.impact_mean;
+            let (s1, c1) = (2.0 * PI * tau).sin_cos();
+            let (mut c, mut s) = (c1, s1);
+            for &(a, b) in &m.impact {
+                impact += a * c + b * s;
+                (c, s) = (c * c1 - s * s1, s * c1 + c * s1);
+            }
+        }
+        (k, e, e_dot, impact)
+    }
+
+    /// The half-step grid t_i = i h/2 of a fixed-step integrator of step `h` (RK4's stage
+    /// times) for [`Dynamics::eval_time_grid`].
+    pub fn time_grid(&self, h: f64) -> TimeGrid {
+        let half = 0.5 * h;
+        let per = 1.0 / (self.f_mesh * half);
+        let period = if per.is_finite() && per >= 1.0 && (per - per.round()).abs() < 1e-9 * per {
+            per.round() as usize
+        } else {
+            0
+        };
+        let m = self.meshes.len();
+        let mut g = TimeGrid {
+            half,
+            period,
+            k: vec![0.0; m * period],
+            e: vec![0.0; m * period],
+            e_dot: vec![0.0; m * period],
+            impact: vec![0.0; m * period],
+            sin_z: Vec::new(),
+            sin_rot: Vec::new(),
+            ring_c: Vec::new(),
+            ring_s: Vec::new(),
+            ring_rot: Vec::new(),
+            next: usize::MAX,
+        };
+        for (j, mesh) in self.meshes.iter().enumerate() {
+            for i in 0..period {
+                // τ_j(t_i) = f_mesh i h/2 − γ_j = i/period − γ_j.
+                let (k, e, de, imp) = self.cycle_terms(j, i as f64 / period as f64 - mesh.lag);
+                g.k[j * period + i] = k;
+                g.e[j * period + i] = e;
+                g.e_dot[j * period + i] = de;
+                g.impact[j * period + i] = imp;
+            }
+            for s in &mesh.sinusoids {
+                g.sin_z.push((1.0, 0.0));
+                let (sn, cs) = (s.w * half).sin_cos();
+                g.sin_rot.push((cs, sn));
+            }
+        }
+        if let Some(r) = &self.ring {
+            let len = r.angles.len() * r.modes.len();
+            g.ring_c = vec![1.0; len];
+            g.ring_s = vec![0.0; len];
+            g.ring_rot = r
+                .coef
+                .iter()
+                .map(|cf| {
+                    let (sn, cs) = (cf.m_omega * half).sin_cos();
+                    (cs, sn)
+                })
+                .collect();
+        }
+        g
+    }
+
+    /// [`Dynamics::eval_time`] at t_i = i h/2 of `grid` (no trigonometry when called for
+    /// i = 0, 1, 2, … in turn): the mesh-cycle terms from the grid's tables (one entry per
+    /// half step of a mesh cycle, the values of [`Dynamics::eval_time`] at those phases), the
+    /// sinusoidal errors and the ring modes' angles m(θ_n − θ_o) at each planet as phasors
+    /// e^{i(ωt + φ)} advanced by
+    /// e^{iω h/2} per half step and recomputed with `sin_cos` at the start of every mesh cycle
+    /// and whenever i is not the next index (the recurrence's round-off stays below
+    /// 2·period ε). Without whole half steps per mesh cycle it is [`Dynamics::eval_time`].
+    pub fn eval_time_grid(&self, grid: &mut TimeGrid, i: usize, tt: &mut TimeTerms) {
+        let t = i as f64 * grid.half;
+        if grid.period == 0 {
+            self.eval_time(t, tt);
+            return;
+        }
+        if i != grid.next || i.is_multiple_of(grid.period) {
+            let mut l = 0;
+            for m in &self.meshes {
+                for s in &m.sinusoids {
+                    let (sn, cs) = (s.w * t + s.phi).sin_cos();
+                    grid.sin_z[l] = (cs, sn);
+                    l += 1;
+                }
+            }
+            if let Some(r) = &self.ring {
+                let nm = r.modes.len();
+                for p in 0..r.angles.len() {
+                    let (sn, cs) = (r.angles[p] + r.omega_c * t).sin_cos();
+                    let span = p * nm..(p + 1) * nm;
+                    r.phases_from(
+                        cs,
+                        sn,
+                        &mut grid.ring_c[span.clone()],
+                        &mut grid.ring_s[span],
+                        &mut tt.scratch,
+                    );
+                }
+            }
+        }
+        tt.t = t;
+        let ix = i % grid.period;
+        let mut l = 0;
+        for (j, m) in self.meshes.iter().enumerate() {
+            let at = j * grid.period + ix;
+            let (mut e, mut e_dot) = (grid.e[at], grid.e_dot[at]);
+            for s in &m.sinusoids {
+                let z = grid.sin_z[l];
+                e += s.a * z.1;
+                e_dot += s.a * s.w * z.0;
+                let rot = grid.sin_rot[l];
+                grid.sin_z[l] = (z.0 * rot.0 - z.1 * rot.1, z.1 * rot.0 + z.0 * rot.1);
+                l += 1;
+            }
+            tt.k[j] = grid.k[at];
+            tt.e[j] = e;
+            tt.e_dot[j] = e_dot;
+            tt.impact[j] = grid.impact[at];
+        }
+        if let Some(r) = &self.ring {
+            let nm = r.modes.len();
+            for p in 0..r.angles.len() {
+                let span = p * nm..(p + 1) * nm;
+                let (g, dg) = (&mut tt.ring_g[span.clone()], &mut tt.ring_dg[span.clone()]);
+                let (cp, sp) = (&mut grid.ring_c[span.clone()], &mut grid.ring_s[span]);
+                for k in 0..nm {
+                    let cf = &r.coef[k];
+                    let (c, s) = (cp[k], sp[k]);
+                    g[k] = cf.a * c + cf.b * s;
+                    dg[k] = cf.m_omega * (cf.b * c - cf.a * s);
+                    let rot = grid.ring_rot[k];
+                    cp[k] = c * rot.0 - s * rot.1;
+                    sp[k] = s * rot.0 + c * rot.1;
+                }
+            }
+        }
+        grid.next = i + 1;
     }
 
     /// [`Dynamics::mesh_state`] with the time-only terms taken from `tt` (evaluated at the
@@ -680,267 +877,6 @@ pub fn solve_dense(a: &[f64], b: &[f64], n: usize) -> Result<Vec<f64>, SolveErro
     }
     let _ = Par::Seq;
     Ok(out)
-}
-
-/// One mode's part of the start transient: its decay rate σ_k = ζ_k ω_k (1/s) and the initial
-/// size of its free vibration in the three kinds of recorded channel, (relative acceleration
-/// along a line of action (m/s²), mesh deflection (m), rim displacement at the probe (m)), each
-/// the largest over the meshes.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ModeTransient {
-    /// Decay rate σ_k (1/s).
-    pub decay: f64,
-    /// Initial size per channel kind.
-    pub size: [f64; 3],
-}
-
-/// Complex product of (re, im) pairs.
-#[inline]
-fn cmul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
-    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
-}
-
-/// e^{iφ}.
-#[inline]
-fn cis(phi: f64) -> (f64, f64) {
-    let (s, c) = phi.sin_cos();
-    (c, s)
-}
-
-/// Complex Fourier coefficients ĉ_h = (2/N) Σ_s x_s e^{−2πi h s/N}, h = 1..=h_max, of one
-/// sampled period, so x(τ) ≈ x̄ + Σ_h Re(ĉ_h e^{2πi h τ}) (the DFT, twiddles by recurrence).
-fn fourier_lines(x: &[f64], h_max: usize) -> Vec<(f64, f64)> {
-    let nn = x.len();
-    (1..=h_max.min(nn / 2))
-        .map(|h| {
-            let w = cis(-2.0 * PI * h as f64 / nn as f64);
-            let (mut z, mut acc) = ((1.0, 0.0), (0.0, 0.0));
-            for &v in x {
-                acc = (acc.0 + v * z.0, acc.1 + v * z.1);
-                z = cmul(z, w);
-            }
-            (2.0 * acc.0 / nn as f64, 2.0 * acc.1 / nn as f64)
-        })
-        .collect()
-}
-
-/// Mesh-stiffness harmonics used by [`start_transients`] (the PEM tables' lines fall off
-/// fast; higher lines drive the modes far above resonance).
-pub const TRANSIENT_STIFFNESS_HARMONICS: usize = 32;
-
-/// The free vibration the start at the static equilibrium leaves, mode by mode, estimated on
-/// the linear time-invariant system at mean stiffness (gradients at t = 0, modal damping
-/// σ_k = φ_kᵀ C φ_k / 2 as for [`Dynamics::slowest_decay`], gyroscopic terms left out).
-///
-/// The steady response of that system to each harmonic excitation Re(F̂ e^{iωt}) is, in the
-/// mass-normalised modes φ_k (K̄ φ = ω_k² M φ), η_k = Re(φ_kᵀ F̂ e^{iωt} / (ω_k² − ω² + 2iσ_k ω))
-/// (modal superposition, e.g. Craig & Kurdila, *Fundamentals of Structural Dynamics*, 2006,
-/// §10.4). The excitations: the mesh-stiffness variation acting on the mean deflection,
-/// −(k_j(τ_j) − k̄_j) δ̄_j g_j (its DFT lines); the errors along the lines of action,
-/// −(k̄_j + iω c_j) ê_j g_j (body-rotation sinusoids, transmission-error table, mesh-cycle
-/// error); the meshing-impact lines; and for a flexible ring the mean ring–planet force carried
-/// round by the planets, −F̄_rn (G_kn(t) − G_kn(0)) on mode k (order m, at m Ω_c). The start
-/// (q₀, 0) ([`Dynamics::static_equilibrium`]) differs from that steady state at t = 0 by (Δη_k, Δη̇_k); the free vibration of mode
-/// k then has amplitude A_k = √(Δη_k² + ((Δη̇_k + σ_k Δη_k)/ω_k)²) and decays as e^{−σ_k t}.
-/// Its initial size in a channel is A_k times the mode's weight there: ω_k² |g_j·φ_k| for the
-/// relative acceleration of mesh j, |g_j·φ_k| for its deflection, the probe's radial
-/// displacement of φ_k for the rim. Rigid-body modes are skipped (as for the slowest decay).
-pub fn start_transients(
-    d: &Dynamics,
-    k_mean: &[f64],
-    lambdas: &[f64],
-    shapes: &[Vec<f64>],
-    sigma: &[f64],
-) -> Result<Vec<ModeTransient>, SolveError> {
-    let n = d.n;
-    let meshes = d.meshes.len();
-    let grads: Vec<Vec<(usize, f64)>> = (0..meshes).map(|j| d.mesh_gradient(j, 0.0)).collect();
-    let kbar: Vec<f64> = d.meshes.iter().map(|m| d.cycles[m.cycle].mean()).collect();
-    let ebar: Vec<f64> = d
-        .meshes
-        .iter()
-        .map(|m| {
-            let e = &d.cycles[m.cycle].e;
-            e.iter().sum::<f64>() / e.len() as f64
-        })
-        .collect();
-    // Mean static state: K̄ q̄ = f_ext − Σ_j (k̄_j ē_j + F̄_imp,j) g_j.
-    let mut f = d.f_ext.clone();
-    for (j, m) in d.meshes.iter().enumerate() {
-        for &(i, g) in &grads[j] {
-            f[i] -= (kbar[j] * ebar[j] + m.impact_mean) * g;
-        }
-    }
-    let qbar = solve_dense(k_mean, &f, n)?;
-    let q0 = d.static_equilibrium()?;
-    let dbar: Vec<f64> = (0..meshes)
-        .map(|j| ebar[j] + grads[j].iter().map(|&(i, g)| g * qbar[i]).sum::<f64>())
-        .collect();
-    // Harmonic excitations: (ω, target, F̂) with target Some(j) for a force F̂ along mesh j's
-    // gradient, None(dof) for a force on one DOF.
-    enum Target {
-        Mesh(usize),
-        Dof(usize),
-    }
-    let mut lines: Vec<(f64, Target, (f64, f64))> = Vec::new();
-    let wm = 2.0 * PI * d.f_mesh;
-    let k_lines: Vec<Vec<(f64, f64)>> = d
-        .cycles
-        .iter()
-        .map(|c| fourier_lines(&c.k, TRANSIENT_STIFFNESS_HARMONICS))
-        .collect();
-    let e_lines: Vec<Vec<(f64, f64)>> = d
-        .cycles
-        .iter()
-        .map(|c| fourier_lines(&c.e, TRANSIENT_STIFFNESS_HARMONICS))
-        .collect();
-    for (j, m) in d.meshes.iter().enumerate() {
-        // τ = f_mesh t − γ: the line h carries e^{−2πi h γ}.
-        let lag = |h: usize| cis(-2.0 * PI * h as f64 * m.lag);
-        for (hi, &kh) in k_lines[m.cycle].iter().enumerate() {
-            let z = cmul(kh, lag(hi + 1));
-            lines.push((
-                wm * (hi + 1) as f64,
-                Target::Mesh(j),
-                (-z.0 * dbar[j], -z.1 * dbar[j]),
-            ));
-        }
-        let mut error_line = |w: f64, e: (f64, f64)| {
-            // −(k̄ + iωc) ê along g_j.
-            let z = cmul((kbar[j], w * m.c), e);
-            lines.push((w, Target::Mesh(j), (-z.0, -z.1)));
-        };
-        for (hi, &eh) in e_lines[m.cycle].iter().enumerate() {
-            error_line(wm * (hi + 1) as f64, cmul(eh, lag(hi + 1)));
-        }
-        for s in &m.sinusoids {
-            // a sin(wt + φ) = Re(−i a e^{iφ} e^{iwt}); for w < 0 use −a sin(|w| t − φ).
-            let (a, w, phi) = if s.w < 0.0 {
-                (-s.a, -s.w, -s.phi)
-            } else {
-                (s.a, s.w, s.phi)
-            };
-            let z = cis(phi);
-            error_line(w, (a * z.1, -a * z.0));
-        }
-        for (hi, (&a, &p)) in m
-            .mesh_error
-            .amplitude
-            .iter()
-            .zip(&m.mesh_error.phase)
-            .enumerate()
-        {
-            let z = cmul(cis(p), lag(hi + 1));
-            error_line(wm * (hi + 1) as f64, (a * z.1, -a * z.0));
-        }
-        for (hi, &(a, b)) in m.impact.iter().enumerate() {
-            // a cos + b sin = Re((a − ib) e^{iθ}), on the left-hand side.
-            let z = cmul((a, -b), lag(hi + 1));
-            lines.push((wm * (hi + 1) as f64, Target::Mesh(j), (-z.0, -z.1)));
-        }
-        if let (Some(r), MeshKind::RingPlanet) = (&d.ring, m.kind) {
-            let f_mean = kbar[j] * dbar[j] + m.impact_mean;
-            for (k, cf) in r.coef.iter().enumerate() {
-                if cf.order == 0 {
-                    continue;
-                }
-                // G = A cos φ + B sin φ = Re((A − iB) e^{iφ}), φ = m(ψ_n − θ_o) + m Ω_c t.
-                let md = &r.modes[k];
-                let m_f = f64::from(md.order);
-                let z = cmul((cf.a, -cf.b), cis(m_f * (r.angles[m.planet] - md.theta_o)));
-                lines.push((
-                    cf.m_omega.abs(),
-                    Target::Dof(r.first + k),
-                    if cf.m_omega < 0.0 {
-                        (-f_mean * z.0, f_mean * z.1)
-                    } else {
-                        (-f_mean * z.0, -f_mean * z.1)
-                    },
-                ));
-            }
-        }
-    }
-    let probe: Vec<f64> = match &d.ring {
-        Some(r) => {
-            let mut w = vec![0.0; n];
-            w[crate::model::lumped::Dofs::RING] = r.measure_angle.cos();
-            w[crate::model::lumped::Dofs::RING + 1] = r.measure_angle.sin();
-            for k in 0..r.modes.len() {
-                w[r.first + k] = r.probe(k);
-            }
-            w
-        }
-        None => Vec::new(),
-    };
-    let mut out = Vec::new();
-    for (k, phi) in shapes.iter().enumerate() {
-        if !sigma[k].is_finite() {
-            continue;
-        }
-        let lam = lambdas[k];
-        let wk = lam.max(0.0).sqrt();
-        let p_mesh: Vec<f64> = grads
-            .iter()
-            .map(|g| g.iter().map(|&(i, gi)| gi * phi[i]).sum())
-            .collect();
-        let (mut eta, mut eta_dot) = (0.0, 0.0);
-        for (w, target, fh) in &lines {
-            let pk = match *target {
-                Target::Mesh(j) => p_mesh[j],
-                Target::Dof(i) => phi[i],
-            };
-            // x = p F̂ / (ω_k² − ω² + 2iσω).
-            let (dr, di) = (lam - w * w, 2.0 * sigma[k] * w);
-            let den = dr * dr + di * di;
-            let x = (
-                (fh.0 * dr + fh.1 * di) * pk / den,
-                (fh.1 * dr - fh.0 * di) * pk / den,
-            );
-            eta += x.0;
-            eta_dot -= w * x.1;
-        }
-        let eta0: f64 = (0..n).map(|i| phi[i] * d.mass[i] * (q0[i] - qbar[i])).sum();
-        let (de, dv) = (eta0 - eta, -eta_dot);
-        let amp = de.hypot((dv + sigma[k] * de) / wk.max(f64::MIN_POSITIVE));
-        let gmax = p_mesh.iter().fold(0.0f64, |s, p| s.max(p.abs()));
-        let rim = probe.iter().zip(phi).map(|(a, b)| a * b).sum::<f64>().abs();
-        out.push(ModeTransient {
-            decay: sigma[k],
-            size: [lam * gmax * amp, gmax * amp, rim * amp],
-        });
-    }
-    Ok(out)
-}
-
-/// Transient length (s) after which every mode's free vibration from the start has decayed to
-/// `decay` times the largest initial free vibration in each channel kind:
-/// t_tr = max over kinds c and modes k of ln(s_kc / (decay · max_k' s_k'c)) / σ_k (0 if none
-/// needs time). With equal sizes this is ln(1/decay) / min_k σ_k, the slowest-mode criterion;
-/// a mode the start hardly excites needs correspondingly less (docs/SOLVER.md, "Transient").
-/// A mode with σ_k ≤ 0 that the start excites, or a non-finite size (an undamped mode driven at
-/// resonance), gives an infinite time (the caller caps it).
-pub fn transient_time(modes: &[ModeTransient], decay: f64) -> f64 {
-    if modes.iter().any(|m| m.size.iter().any(|s| !s.is_finite())) {
-        return f64::INFINITY;
-    }
-    let mut t = 0.0f64;
-    for c in 0..3 {
-        let top = modes.iter().fold(0.0f64, |s, m| s.max(m.size[c]));
-        if top <= 0.0 || !top.is_finite() {
-            continue;
-        }
-        for m in modes {
-            let r = m.size[c] / (decay * top);
-            if r > 1.0 {
-                t = t.max(if m.decay > 0.0 {
-                    r.ln() / m.decay
-                } else {
-                    f64::INFINITY
-                });
-            }
-        }
-    }
-    t
 }
 
 /// Build the dynamic system of `system` with mesh-cycle tables `sun_cycle` and `ring_cycle`.
@@ -1168,7 +1104,7 @@ pub fn assemble(
         speed_rpm: system.operating.sun_speed_rpm,
         natural_hz: Vec::new(),
         slowest_decay: f64::INFINITY,
-        mode_transients: Vec::new(),
+        start: StartPlan::default(),
         ring,
         lin_ptr: Vec::new(),
         lin_cols: Vec::new(),
@@ -1214,7 +1150,7 @@ pub fn assemble(
         sigma[k] = 0.5 * s;
         slowest = slowest.min(0.5 * s);
     }
-    d.mode_transients = start_transients(&d, &k_mean, &lambdas, &shapes, &sigma)?;
+    d.start = start_plan(&d, &k_mean, &c_full, &lambdas, &shapes, &sigma)?;
     d.natural_hz = natural_hz;
     d.slowest_decay = slowest;
     Ok(d)
@@ -1309,6 +1245,48 @@ mod tests {
         }
         // The random states exercise both branches of the contact law.
         assert!(lost > 0 && lost < 200 * m, "{lost} of {} lost", 200 * m);
+    }
+
+    /// The half-step grid (tables per mesh cycle, phasors for the sinusoids and the ring
+    /// modes) gives the time-only terms of the direct evaluation at t_i = i h/2: over three
+    /// mesh cycles in turn (crossing the re-synchronisation), after a jump, and back.
+    #[test]
+    fn time_grid_equals_the_direct_time_terms() {
+        let d = paper(&[
+            ("ring.model", "\"modal\""),
+            ("errors.sun.eccentricity_um", "10"),
+            ("errors.ring.eccentricity_um", "5"),
+            ("errors.sun_mesh.amplitude_um", "[0.5, 0.2]"),
+            ("mesh.meshing_impact", "true"),
+        ]);
+        assert!(d.meshes.iter().any(|m| !m.sinusoids.is_empty()));
+        let spm = 64;
+        let h = 1.0 / (d.f_mesh * spm as f64);
+        let mut grid = d.time_grid(h);
+        assert_eq!(grid.period, 2 * spm);
+        let (mut a, mut b) = (d.time_terms(), d.time_terms());
+        let indices: Vec<usize> = (0..3 * 2 * spm).chain([5000, 5001, 77, 78]).collect();
+        for &i in &indices {
+            let t = i as f64 * 0.5 * h;
+            d.eval_time(t, &mut a);
+            d.eval_time_grid(&mut grid, i, &mut b);
+            let close = |x: &[f64], y: &[f64], what: &str| {
+                let scale = x.iter().fold(0.0f64, |s, v| s.max(v.abs()));
+                for (u, v) in x.iter().zip(y) {
+                    assert!(
+                        (u - v).abs() <= 1e-11 * scale,
+                        "i = {i}, {what}: {u} vs {v}"
+                    );
+                }
+            };
+            close(&a.k, &b.k, "k");
+            close(&a.e, &b.e, "e");
+            close(&a.e_dot, &b.e_dot, "e_dot");
+            close(&a.impact, &b.impact, "impact");
+            close(&a.ring_g, &b.ring_g, "ring_g");
+            close(&a.ring_dg, &b.ring_dg, "ring_dg");
+            assert_eq!(a.t, b.t);
+        }
     }
 
     /// The recurrence for cos mθ, sin mθ reproduces the direct gradient of every mode at

@@ -12,14 +12,15 @@
 //! * `newmark`: Newmark average acceleration (β = 1/4, γ = 1/2; Newmark 1959), unconditionally
 //!   stable for the linear part, with Newton iterations on the piecewise-linear contact law.
 //!
-//! Starts at the static equilibrium under the mean load (`Dynamics::static_equilibrium`).
+//! Starts where `solve::start::start_plan` put the run: on the linear periodic steady state
+//! at t = 0, or at the static equilibrium at rest where that state loses contact.
 
 use faer::{Mat, linalg::solvers::Solve};
 
 use crate::model::excitation::SolverSettings;
 use crate::model::lumped::MeshKind;
 use crate::model::raw::Scheme;
-use crate::solve::dynamics::{Dynamics, MeshState, SolveError, TimeTerms};
+use crate::solve::dynamics::{Dynamics, MeshState, SolveError, TimeGrid, TimeTerms};
 
 /// The time grid of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -58,8 +59,8 @@ pub fn plan(d: &Dynamics, s: &SolverSettings, z_r: u32) -> Result<Plan, SolveErr
     let spm = s.steps_per_mesh_cycle.max(by_modes);
     let dt = t_mesh / spm as f64;
     let t_rev = t_mesh * f64::from(z_r);
-    let t_tr = if !d.mode_transients.is_empty() {
-        crate::solve::dynamics::transient_time(&d.mode_transients, s.transient_decay)
+    let t_tr = if !d.start.modes.is_empty() {
+        crate::solve::start::transient_time(&d.start.modes, d.start.scale, s.transient_decay)
     } else if d.slowest_decay.is_finite() && d.slowest_decay > 0.0 {
         (1.0 / s.transient_decay).ln() / d.slowest_decay
     } else {
@@ -231,6 +232,16 @@ fn check(d: &Dynamics, t: f64, q: &[f64]) -> Result<(), SolveError> {
     Ok(())
 }
 
+/// The start state (q, v): the one planned at assembly ([`Dynamics::start`]), or the static
+/// equilibrium at rest for a system assembled without it.
+fn start(d: &Dynamics) -> Result<(Vec<f64>, Vec<f64>), SolveError> {
+    if d.start.q.len() == d.n {
+        Ok((d.start.q.clone(), d.start.v.clone()))
+    } else {
+        Ok((d.static_equilibrium()?, vec![0.0; d.n]))
+    }
+}
+
 /// Integrate `d` over `p` with `scheme`.
 pub fn integrate(d: &Dynamics, p: &Plan, scheme: Scheme) -> Result<Response, SolveError> {
     match scheme {
@@ -262,6 +273,7 @@ pub struct Rk4 {
     pub t_start: TimeTerms,
     t_mid: TimeTerms,
     t_end: TimeTerms,
+    grid: TimeGrid,
     a2: Vec<f64>,
     a3: Vec<f64>,
     a4: Vec<f64>,
@@ -287,6 +299,7 @@ impl Rk4 {
             t_start: d.time_terms(),
             t_mid: d.time_terms(),
             t_end: d.time_terms(),
+            grid: d.time_grid(h),
             a2: vec![0.0; n],
             a3: vec![0.0; n],
             a4: vec![0.0; n],
@@ -316,7 +329,6 @@ impl Rk4 {
     pub fn finish(&mut self, d: &Dynamics) {
         let n = d.n;
         let h = self.h;
-        let t = self.step as f64 * h;
         let (q, v, a1) = (&mut self.q, &mut self.v, &self.a);
         let (qt, vt, v2, v3) = (&mut self.qt, &mut self.vt, &mut self.v2, &mut self.v3);
         for i in 0..n {
@@ -324,7 +336,7 @@ impl Rk4 {
             vt[i] = v[i] + 0.5 * h * a1[i];
         }
         v2.copy_from_slice(vt);
-        d.eval_time(t + 0.5 * h, &mut self.t_mid);
+        d.eval_time_grid(&mut self.grid, 2 * self.step + 1, &mut self.t_mid);
         d.accel_with(&self.t_mid, qt, vt, &mut self.a2, &mut self.scratch);
         for i in 0..n {
             qt[i] = q[i] + 0.5 * h * v2[i];
@@ -336,7 +348,7 @@ impl Rk4 {
             qt[i] = q[i] + h * v3[i];
             vt[i] = v[i] + h * self.a3[i];
         }
-        d.eval_time((self.step + 1) as f64 * h, &mut self.t_end);
+        d.eval_time_grid(&mut self.grid, 2 * self.step + 2, &mut self.t_end);
         d.accel_with(&self.t_end, qt, vt, &mut self.a4, &mut self.scratch);
         for i in 0..n {
             q[i] += h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + vt[i]);
@@ -355,8 +367,8 @@ impl Rk4 {
 }
 
 fn rk4(d: &Dynamics, p: &Plan) -> Result<Response, SolveError> {
-    let q = d.static_equilibrium()?;
-    let mut s = Rk4::new(d, p.dt, q, vec![0.0; d.n]);
+    let (q, v) = start(d)?;
+    let mut s = Rk4::new(d, p.dt, q, v);
     let mut rec = Recorder::new(d, p);
     let h = p.dt;
     let total = p.transient_steps + p.steady_steps;
@@ -391,8 +403,7 @@ fn newmark(d: &Dynamics, p: &Plan) -> Result<Response, SolveError> {
     let n = d.n;
     let m = d.meshes.len();
     let h = p.dt;
-    let mut q = d.static_equilibrium()?;
-    let mut v = vec![0.0; n];
+    let (mut q, mut v) = start(d)?;
     let mut a = vec![0.0; n];
     let mut states = vec![MeshState::default(); m];
     d.accel(0.0, &q, &v, &mut a, &mut states);

@@ -6,3 +6,4 @@ pub mod dynamics;
 pub mod impact;
 pub mod integrate;
 pub mod modal;
+pub mod start;

@@ -1,0 +1,649 @@
+//! Where a run's time integration starts, and how much transient that start leaves.
+//!
+//! Owns: the harmonic excitation lines of a run (mesh-stiffness variation on the mean
+//! deflection, errors along the lines of action, meshing impact, the planets' mean loads carried
+//! round a flexible ring), their steady response on the linear time-invariant (LTI) system at
+//! mean stiffness (modal superposition), the start on that response (the linear periodic steady
+//! state at t = 0) or, where the LTI response loses contact, at the static equilibrium at rest,
+//! the first-order estimate of the free vibration the start leaves in each mode, and the
+//! transient length that lets it decay (docs/SOLVER.md, "Start and transient").
+
+use std::f64::consts::PI;
+
+use crate::model::lumped::{Dofs, MeshKind};
+use crate::solve::dynamics::{Dynamics, SolveError, solve_dense};
+
+/// One mode's part of the start transient: its decay rate σ_k = ζ_k ω_k (1/s) and the initial
+/// size of its free vibration in the three kinds of recorded channel, (relative acceleration
+/// along a line of action (m/s²), mesh deflection (m), rim displacement at the probe (m)), each
+/// the largest over the meshes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ModeTransient {
+    /// Decay rate σ_k (1/s).
+    pub decay: f64,
+    /// Initial size per channel kind.
+    pub size: [f64; 3],
+}
+
+/// The start of a run's integration and the free vibration it leaves.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StartPlan {
+    /// Start displacements (m).
+    pub q: Vec<f64>,
+    /// Start velocities (m/s).
+    pub v: Vec<f64>,
+    /// `true`: the start is the LTI periodic steady state at t = 0; `false`: the static
+    /// equilibrium at rest (the LTI response loses contact, so it is no start).
+    pub periodic: bool,
+    /// Per non-rigid mode, the free vibration this start leaves.
+    pub modes: Vec<ModeTransient>,
+    /// Reference size per channel kind: the largest free vibration of any mode that a start at
+    /// the static equilibrium at rest would leave (the size of the dynamic response the
+    /// transient criterion is relative to).
+    pub scale: [f64; 3],
+}
+
+/// Complex numbers as (re, im).
+type C = (f64, f64);
+
+#[inline]
+fn cmul(a: C, b: C) -> C {
+    (a.0 * b.0 - a.1 * b.1, a.0 * b.1 + a.1 * b.0)
+}
+
+#[inline]
+fn conj(a: C) -> C {
+    (a.0, -a.1)
+}
+
+/// a / b.
+#[inline]
+fn cdiv(a: C, b: C) -> C {
+    let d = b.0 * b.0 + b.1 * b.1;
+    ((a.0 * b.0 + a.1 * b.1) / d, (a.1 * b.0 - a.0 * b.1) / d)
+}
+
+/// e^{iφ}.
+#[inline]
+fn cis(phi: f64) -> C {
+    let (s, c) = phi.sin_cos();
+    (c, s)
+}
+
+/// Complex Fourier coefficients ĉ_h = (2/N) Σ_s x_s e^{−2πi h s/N}, h = 1..=h_max, of one
+/// sampled period, so x(τ) ≈ x̄ + Σ_h Re(ĉ_h e^{2πi h τ}) (the DFT, twiddles by recurrence).
+fn fourier_lines(x: &[f64], h_max: usize) -> Vec<C> {
+    let nn = x.len();
+    (1..=h_max.min(nn / 2))
+        .map(|h| {
+            let w = cis(-2.0 * PI * h as f64 / nn as f64);
+            let (mut z, mut acc) = ((1.0, 0.0), (0.0, 0.0));
+            for &v in x {
+                acc = (acc.0 + v * z.0, acc.1 + v * z.1);
+                z = cmul(z, w);
+            }
+            (2.0 * acc.0 / nn as f64, 2.0 * acc.1 / nn as f64)
+        })
+        .collect()
+}
+
+/// Mesh-stiffness harmonics used by [`start_plan`] (the PEM tables' lines fall off fast; higher
+/// lines drive the modes far above resonance).
+pub const TRANSIENT_STIFFNESS_HARMONICS: usize = 32;
+
+/// Group `items` (ω first) into runs of equal frequency (relative 1e-9), ascending.
+fn frequency_bins<T>(mut items: Vec<(f64, T)>) -> Vec<(f64, Vec<T>)> {
+    items.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out: Vec<(f64, Vec<T>)> = Vec::new();
+    for (w, x) in items {
+        match out.last_mut() {
+            Some((w0, v)) if (w - *w0).abs() <= 1e-9 * w0.abs().max(1.0) => v.push(x),
+            _ => out.push((w, vec![x])),
+        }
+    }
+    out
+}
+
+/// The start of the integration and the free vibration it leaves, mode by mode, from the
+/// linear time-invariant system at mean stiffness (gradients at t = 0, modal damping
+/// σ_k = φ_kᵀ C φ_k / 2 as for [`Dynamics::slowest_decay`]).
+///
+/// **Lines.** The excitations of the run as harmonic forces Re(F̂ e^{iωt}): the mesh-stiffness
+/// variation acting on the mean deflection, −(k_j(τ_j) − k̄_j) δ̄_j g_j (its DFT lines); the
+/// errors along the lines of action, −(k̄_j + iω c_j) ê_j g_j (body-rotation sinusoids,
+/// transmission-error table, mesh-cycle error); the meshing-impact lines; and for a flexible
+/// ring the mean ring–planet force carried round by the planets, −F̄_rn (G_kn(t) − G_kn(0)) on
+/// mode k (order m, at m Ω_c).
+///
+/// **LTI steady state.** In the mass-normalised modes φ_k (K̄ φ = ω_k² M φ) each line gives
+/// η_k = Re(φ_kᵀ F̂ e^{iωt} / (ω_k² − ω² + 2iσ_k ω)) (modal superposition, e.g. Craig &
+/// Kurdila, *Fundamentals of Structural Dynamics*, 2006, §10.4), so the periodic response is
+/// q₁(t) = q̄ + Σ_ω Re(Q̂(ω) e^{iωt}), Q̂(ω) = Σ_k φ_k x_k(ω), with q̄ the mean static state.
+///
+/// **Flexible ring.** The planets carry their mean loads round the ring, so the mean state
+/// rotates with them: q̄(t) = K̄(t)⁻¹ f̄(t) with the ring gradients at t, taken quasi-statically
+/// (the carrier orders m Ω_c lie far below the ring modes); the start adds its velocity at
+/// t = 0 (central difference). These lines are not put through the frozen-gradient modes:
+/// there a deformation that rotates with the planets would look like a load varying under a
+/// fixed planet (measured: a start on that response left the slowest ring mode half as
+/// excited as a start at rest, against 1/80 with the rotating mean state).
+///
+/// **Residual, first order.** The true steady state differs from q₁ by what the LTI model
+/// leaves out; to first order (one Picard step of the periodic problem) that difference is the
+/// steady response to the residual forces of q₁ in the full equations:
+/// * the parametric term −(k_j(t) − k̄_j)(δ_j(t) − δ̄_j) g_j: each stiffness line K_h (harmonic
+///   h ≤ [`TRANSIENT_STIFFNESS_HARMONICS`]) times each deflection line D̂(ω) gives lines at
+///   hω_m ± ω of amplitude −½ K_h D̂ and −½ K_h D̂* (Re(A e^{iat}) Re(B e^{ibt}) =
+///   ½ Re(AB e^{i(a+b)t}) + ½ Re(AB̄ e^{i(a−b)t}));
+/// * the modal coupling of the damping left out of the diagonal modal model (non-proportional
+///   mesh and support damping and the gyroscopic terms), −Σ_{k≠m} C_mk iω x_k(ω) on mode m;
+/// * for a flexible ring, the inertia and damping the quasi-static rotating state leaves out,
+///   φ_k F̂ (1/(ω_k² − ω² + 2iσ_k ω) − 1/ω_k²) per ring line (an estimate only: on the
+///   frozen-gradient modes, see above).
+///
+/// **Start.** When the LTI response stays in contact on every mesh (δ̄_j − Σ_ω |D̂_j(ω)| > 0,
+/// D̂_j the deflection lines of mesh j including the errors): q₁(0) plus the rotating mean
+/// state's velocity plus the first two corrections at t = 0. Otherwise the static equilibrium
+/// at rest ([`Dynamics::static_equilibrium`]).
+///
+/// **What the start leaves.** Mode k's free vibration has amplitude
+/// A_k = √(Δη_k² + ((Δη̇_k + σ_k Δη_k)/ω_k)²), (Δη_k, Δη̇_k) the start's offset from the
+/// steady state at t = 0, and decays as e^{−σ_k t}. For the periodic start the offset is taken
+/// as the size of all three first-order corrections (the two the start contains bound what
+/// they leave, which is second order), for the start at rest as its offset from q₁ plus the
+/// corrections. Its initial size in a channel is A_k times the mode's weight there:
+/// ω_k² |g_j·φ_k| for the relative acceleration of mesh j, |g_j·φ_k| for its deflection, the
+/// probe's radial displacement of φ_k for the rim. Rigid-body modes are skipped (as for the
+/// slowest decay). Not in the estimate: contact loss (the start falls back to rest then), the
+/// time variation of the ring gradients in the coupling stiffness, terms of second order.
+pub fn start_plan(
+    d: &Dynamics,
+    k_mean: &[f64],
+    c_mean: &[f64],
+    lambdas: &[f64],
+    shapes: &[Vec<f64>],
+    sigma: &[f64],
+) -> Result<StartPlan, SolveError> {
+    let n = d.n;
+    let meshes = d.meshes.len();
+    let grads: Vec<Vec<(usize, f64)>> = (0..meshes).map(|j| d.mesh_gradient(j, 0.0)).collect();
+    let kbar: Vec<f64> = d.meshes.iter().map(|m| d.cycles[m.cycle].mean()).collect();
+    let ebar: Vec<f64> = d
+        .meshes
+        .iter()
+        .map(|m| {
+            let e = &d.cycles[m.cycle].e;
+            e.iter().sum::<f64>() / e.len() as f64
+        })
+        .collect();
+    // Mean static state: K̄ q̄ = f_ext − Σ_j (k̄_j ē_j + F̄_imp,j) g_j.
+    let mut f = d.f_ext.clone();
+    for (j, m) in d.meshes.iter().enumerate() {
+        for &(i, g) in &grads[j] {
+            f[i] -= (kbar[j] * ebar[j] + m.impact_mean) * g;
+        }
+    }
+    let qbar = solve_dense(k_mean, &f, n)?;
+    let q0 = d.static_equilibrium()?;
+    let dbar: Vec<f64> = (0..meshes)
+        .map(|j| ebar[j] + grads[j].iter().map(|&(i, g)| g * qbar[i]).sum::<f64>())
+        .collect();
+
+    // The planets carry their mean loads round a flexible ring: the mean state rotates with
+    // them, q̄(t) = K̄(t)⁻¹ f̄(t) with the ring gradients at t, quasi-statically (the carrier
+    // orders m Ω_c lie far below the ring modes); its velocity at t = 0 by central difference.
+    // (Frozen gradients would instead see the rotating deformation as a load varying at m Ω_c
+    // under a fixed planet and predict a spurious mesh-force swing.)
+    let v_rot: Vec<f64> = match &d.ring {
+        Some(r) if r.omega_c != 0.0 => {
+            let mean_at = |t: f64| -> Result<Vec<f64>, SolveError> {
+                let (k, _) = d.mean_matrices(t);
+                let mut f = d.f_ext.clone();
+                for (j, m) in d.meshes.iter().enumerate() {
+                    for (i, g) in d.mesh_gradient(j, t) {
+                        f[i] -= (kbar[j] * ebar[j] + m.impact_mean) * g;
+                    }
+                }
+                solve_dense(&k, &f, n)
+            };
+            let eps = 1e-5 / r.omega_c.abs();
+            let (qp, qm) = (mean_at(eps)?, mean_at(-eps)?);
+            qp.iter()
+                .zip(&qm)
+                .map(|(a, b)| (a - b) / (2.0 * eps))
+                .collect()
+        }
+        _ => vec![0.0; n],
+    };
+    // The lines: (ω, (target, F̂)); and the error lines (ω, (mesh, ê)) for the deflections.
+    let mut lines: Vec<(f64, (usize, C))> = Vec::new();
+    let mut errors: Vec<(f64, (usize, C))> = Vec::new();
+    // The planets' mean loads carried round a flexible ring: (ω, modal DOF, F̂).
+    let mut ring_lines: Vec<(f64, usize, C)> = Vec::new();
+    let wm = 2.0 * PI * d.f_mesh;
+    let k_lines: Vec<Vec<C>> = d
+        .cycles
+        .iter()
+        .map(|c| fourier_lines(&c.k, TRANSIENT_STIFFNESS_HARMONICS))
+        .collect();
+    let e_lines: Vec<Vec<C>> = d
+        .cycles
+        .iter()
+        .map(|c| fourier_lines(&c.e, TRANSIENT_STIFFNESS_HARMONICS))
+        .collect();
+    // τ = f_mesh t − γ: the line h of mesh j carries e^{−2πi h γ_j}.
+    let lag = |j: usize, h: usize| cis(-2.0 * PI * h as f64 * d.meshes[j].lag);
+    for (j, m) in d.meshes.iter().enumerate() {
+        for (hi, &kh) in k_lines[m.cycle].iter().enumerate() {
+            let z = cmul(kh, lag(j, hi + 1));
+            lines.push((wm * (hi + 1) as f64, (j, (-z.0 * dbar[j], -z.1 * dbar[j]))));
+        }
+        let mut error_line = |w: f64, e: C| {
+            // −(k̄ + iωc) ê along g_j.
+            let z = cmul((kbar[j], w * m.c), e);
+            lines.push((w, (j, (-z.0, -z.1))));
+            errors.push((w, (j, e)));
+        };
+        for (hi, &eh) in e_lines[m.cycle].iter().enumerate() {
+            error_line(wm * (hi + 1) as f64, cmul(eh, lag(j, hi + 1)));
+        }
+        for s in &m.sinusoids {
+            // a sin(wt + φ) = Re(−i a e^{iφ} e^{iwt}); for w < 0 use −a sin(|w| t − φ).
+            let (a, w, phi) = if s.w < 0.0 {
+                (-s.a, -s.w, -s.phi)
+            } else {
+                (s.a, s.w, s.phi)
+            };
+            let z = cis(phi);
+            error_line(w, (a * z.1, -a * z.0));
+        }
+        for (hi, (&a, &p)) in m
+            .mesh_error
+            .amplitude
+            .iter()
+            .zip(&m.mesh_error.phase)
+            .enumerate()
+        {
+            let z = cmul(cis(p), lag(j, hi + 1));
+            error_line(wm * (hi + 1) as f64, (a * z.1, -a * z.0));
+        }
+        for (hi, &(a, b)) in m.impact.iter().enumerate() {
+            // a cos + b sin = Re((a − ib) e^{iθ}), on the left-hand side.
+            let z = cmul((a, -b), lag(j, hi + 1));
+            lines.push((wm * (hi + 1) as f64, (j, (-z.0, -z.1))));
+        }
+        if let (Some(r), MeshKind::RingPlanet) = (&d.ring, m.kind) {
+            let f_mean = kbar[j] * dbar[j] + m.impact_mean;
+            for (k, cf) in r.coef.iter().enumerate() {
+                if cf.order == 0 {
+                    continue;
+                }
+                // G = A cos φ + B sin φ = Re((A − iB) e^{iφ}), φ = m(ψ_n − θ_o) + m Ω_c t.
+                let md = &r.modes[k];
+                let m_f = f64::from(md.order);
+                let z = cmul((cf.a, -cf.b), cis(m_f * (r.angles[m.planet] - md.theta_o)));
+                ring_lines.push((
+                    cf.m_omega.abs(),
+                    r.first + k,
+                    if cf.m_omega < 0.0 {
+                        (-f_mean * z.0, f_mean * z.1)
+                    } else {
+                        (-f_mean * z.0, -f_mean * z.1)
+                    },
+                ));
+            }
+        }
+    }
+    let probe: Vec<f64> = match &d.ring {
+        Some(r) => {
+            let mut w = vec![0.0; n];
+            w[Dofs::RING] = r.measure_angle.cos();
+            w[Dofs::RING + 1] = r.measure_angle.sin();
+            for k in 0..r.modes.len() {
+                w[r.first + k] = r.probe(k);
+            }
+            w
+        }
+        None => Vec::new(),
+    };
+
+    // Modal data of the non-rigid modes.
+    let modes: Vec<usize> = (0..shapes.len())
+        .filter(|&k| sigma[k].is_finite())
+        .collect();
+    let p_mesh: Vec<Vec<f64>> = modes
+        .iter()
+        .map(|&k| {
+            grads
+                .iter()
+                .map(|g| g.iter().map(|&(i, gi)| gi * shapes[k][i]).sum())
+                .collect()
+        })
+        .collect();
+    let den = |mi: usize, w: f64| (lambdas[modes[mi]] - w * w, 2.0 * sigma[modes[mi]] * w);
+    let nm = modes.len();
+
+    // LTI response per frequency bin: modal x_k(ω), physical Q̂(ω).
+    let bins = frequency_bins(lines);
+    let mut x = vec![vec![(0.0, 0.0); nm]; bins.len()];
+    let mut qhat = vec![vec![(0.0, 0.0); n]; bins.len()];
+    for (b, (w, ls)) in bins.iter().enumerate() {
+        for (mi, &k) in modes.iter().enumerate() {
+            let phi = &shapes[k];
+            let mut p = (0.0, 0.0);
+            for &(j, fh) in ls {
+                let pk = p_mesh[mi][j];
+                p = (p.0 + pk * fh.0, p.1 + pk * fh.1);
+            }
+            let xk = cdiv(p, den(mi, *w));
+            x[b][mi] = xk;
+            for i in 0..n {
+                qhat[b][i].0 += phi[i] * xk.0;
+                qhat[b][i].1 += phi[i] * xk.1;
+            }
+        }
+    }
+    let bin_of = |w: f64| {
+        bins.iter()
+            .position(|(wb, _)| (w - wb).abs() <= 1e-9 * wb.abs().max(1.0))
+    };
+    // Deflection lines D̂_j(ω) (model part plus the errors).
+    let mut dhat = vec![vec![(0.0, 0.0); bins.len()]; meshes];
+    for (j, g) in grads.iter().enumerate() {
+        for b in 0..bins.len() {
+            for &(i, gi) in g {
+                dhat[j][b].0 += gi * qhat[b][i].0;
+                dhat[j][b].1 += gi * qhat[b][i].1;
+            }
+        }
+    }
+    for &(w, (j, e)) in &errors {
+        if let Some(b) = bin_of(w) {
+            dhat[j][b].0 += e.0;
+            dhat[j][b].1 += e.1;
+        }
+    }
+    let in_contact = (0..meshes).all(|j| {
+        let swing: f64 = dhat[j].iter().map(|z| z.0.hypot(z.1)).sum();
+        dbar[j] - swing > 0.0
+    });
+
+    // Residual of q₁ in the full equations, as lines: parametric products along g_j …
+    let mut residual: Vec<(f64, (usize, C))> = Vec::new();
+    for (j, m) in d.meshes.iter().enumerate() {
+        for (hi, &kh) in k_lines[m.cycle].iter().enumerate() {
+            let kz = cmul(kh, lag(j, hi + 1));
+            let wh = wm * (hi + 1) as f64;
+            for (b, (w, _)) in bins.iter().enumerate() {
+                let dz = dhat[j][b];
+                let sum = cmul(kz, dz);
+                residual.push((wh + w, (j, (-0.5 * sum.0, -0.5 * sum.1))));
+                let diff = cmul(kz, conj(dz));
+                let (wd, z) = if wh - w >= 0.0 {
+                    (wh - w, diff)
+                } else {
+                    (w - wh, conj(diff))
+                };
+                residual.push((wd, (j, (-0.5 * z.0, -0.5 * z.1))));
+            }
+        }
+    }
+    // Δη_k, Δη̇_k of the first-order correction at t = 0.
+    let mut corr = vec![(0.0f64, 0.0f64); nm];
+    fn add_to(corr: &mut [(f64, f64)], mi: usize, w: f64, y: C) {
+        corr[mi].0 += y.0;
+        corr[mi].1 -= w * y.1;
+    }
+
+    for (w, fs) in frequency_bins(residual) {
+        let mut fj = vec![(0.0, 0.0); meshes];
+        for (j, z) in fs {
+            fj[j].0 += z.0;
+            fj[j].1 += z.1;
+        }
+        for mi in 0..nm {
+            let p = (0..meshes).fold((0.0, 0.0), |s, j| {
+                (s.0 + p_mesh[mi][j] * fj[j].0, s.1 + p_mesh[mi][j] * fj[j].1)
+            });
+            add_to(&mut corr, mi, w, cdiv(p, den(mi, w)));
+        }
+    }
+    // … and the off-diagonal modal damping and gyroscopic coupling, mode by mode.
+    let c_modal: Vec<Vec<f64>> = modes
+        .iter()
+        .map(|&a| {
+            let cphi: Vec<f64> = (0..n)
+                .map(|i| (0..n).map(|j| c_mean[i * n + j] * shapes[a][j]).sum())
+                .collect();
+            modes
+                .iter()
+                .map(|&b| (0..n).map(|i| shapes[b][i] * cphi[i]).sum())
+                .collect()
+        })
+        .collect();
+    for (b, (w, _)) in bins.iter().enumerate() {
+        for mi in 0..nm {
+            let mut p = (0.0, 0.0);
+            for ki in 0..nm {
+                if ki != mi {
+                    // −C_mk iω x_k, with c_modal[k][m] = φ_kᵀ C φ_m, row m of Φᵀ C Φ.
+                    let c = c_modal[ki][mi];
+                    p.0 += c * w * x[b][ki].1;
+                    p.1 -= c * w * x[b][ki].0;
+                }
+            }
+            add_to(&mut corr, mi, *w, cdiv(p, den(mi, *w)));
+        }
+    }
+
+    // The start takes these first-order corrections in (one Picard step); the ring lines'
+    // below are only an estimate (the frozen-gradient modes misplace the rotating load).
+    let corr_fix = corr.clone();
+    // … and the inertia and damping the quasi-static rotating state leaves out:
+    // x_dyn − x_static = φ_k F̂ (1/(ω_k² − ω² + 2iσ_k ω) − 1/ω_k²) per ring line.
+    for &(w, i, fh) in &ring_lines {
+        for (mi, &k) in modes.iter().enumerate() {
+            let p = (shapes[k][i] * fh.0, shapes[k][i] * fh.1);
+            let dyn_ = cdiv(p, den(mi, w));
+            let lam = lambdas[k];
+            add_to(&mut corr, mi, w, (dyn_.0 - p.0 / lam, dyn_.1 - p.1 / lam));
+        }
+    }
+
+    // Per mode: the offsets of the two starts from the steady state, and their sizes.
+    let mut rest = Vec::with_capacity(nm);
+    let mut periodic = Vec::with_capacity(nm);
+    for (mi, &k) in modes.iter().enumerate() {
+        let phi = &shapes[k];
+        let lam = lambdas[k];
+        let wk = lam.max(0.0).sqrt().max(f64::MIN_POSITIVE);
+        let s = sigma[k];
+        let (mut eta, mut eta_dot) = (0.0, 0.0);
+        for (b, (w, _)) in bins.iter().enumerate() {
+            eta += x[b][mi].0;
+            eta_dot -= w * x[b][mi].1;
+        }
+        let eta0: f64 = (0..n).map(|i| phi[i] * d.mass[i] * (q0[i] - qbar[i])).sum();
+        eta_dot += (0..n).map(|i| phi[i] * d.mass[i] * v_rot[i]).sum::<f64>();
+        let sizes = |de: f64, dv: f64| {
+            let amp = de.hypot((dv + s * de) / wk);
+            let gmax = p_mesh[mi].iter().fold(0.0f64, |a, p| a.max(p.abs()));
+            let rim = probe.iter().zip(phi).map(|(a, b)| a * b).sum::<f64>().abs();
+            ModeTransient {
+                decay: s,
+                size: [lam * gmax * amp, gmax * amp, rim * amp],
+            }
+        };
+        // At rest: offset from the LTI steady state plus its correction.
+        rest.push(sizes(eta0 - eta - corr[mi].0, -eta_dot - corr[mi].1));
+        periodic.push(sizes(-corr[mi].0, -corr[mi].1));
+    }
+    let mut scale = [0.0f64; 3];
+    for m in &rest {
+        for c in 0..3 {
+            scale[c] = scale[c].max(m.size[c]);
+        }
+    }
+    Ok(if in_contact {
+        let mut q = qbar;
+        let mut v = v_rot;
+        for (b, (w, _)) in bins.iter().enumerate() {
+            for i in 0..n {
+                q[i] += qhat[b][i].0;
+                v[i] -= w * qhat[b][i].1;
+            }
+        }
+        for (mi, &k) in modes.iter().enumerate() {
+            for i in 0..n {
+                q[i] += shapes[k][i] * corr_fix[mi].0;
+                v[i] += shapes[k][i] * corr_fix[mi].1;
+            }
+        }
+        StartPlan {
+            q,
+            v,
+            periodic: true,
+            modes: periodic,
+            scale,
+        }
+    } else {
+        StartPlan {
+            q: q0,
+            v: vec![0.0; n],
+            periodic: false,
+            modes: rest,
+            scale,
+        }
+    })
+}
+
+/// Transient length (s) after which every mode's free vibration from the start has decayed to
+/// `decay` times the reference size of each channel kind (`scale`, [`StartPlan::scale`]):
+/// t_tr = max over kinds c and modes k of ln(s_kc / (decay · scale_c)) / σ_k (0 if none needs
+/// time). For a start at rest, with equal sizes, this is ln(1/decay) / min_k σ_k, the
+/// slowest-mode criterion; a mode the start hardly excites needs correspondingly less
+/// (docs/SOLVER.md, "Start and transient"). A mode with σ_k ≤ 0 that the start excites, or a
+/// non-finite size (an undamped mode driven at resonance), gives an infinite time (the caller
+/// caps it).
+pub fn transient_time(modes: &[ModeTransient], scale: [f64; 3], decay: f64) -> f64 {
+    if modes.iter().any(|m| m.size.iter().any(|s| !s.is_finite()))
+        || scale.iter().any(|s| !s.is_finite())
+    {
+        return f64::INFINITY;
+    }
+    let mut t = 0.0f64;
+    for (c, &top) in scale.iter().enumerate() {
+        if top <= 0.0 {
+            continue;
+        }
+        for m in modes {
+            let r = m.size[c] / (decay * top);
+            if r > 1.0 {
+                t = t.max(if m.decay > 0.0 {
+                    r.ln() / m.decay
+                } else {
+                    f64::INFINITY
+                });
+            }
+        }
+    }
+    t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::samples;
+    use crate::model::system::System;
+    use crate::post::record::OutputOptions;
+    use crate::post::run::simulate;
+
+    fn paper(sets: &[(&str, &str)]) -> System {
+        let sets: Vec<(String, String)> = sets
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        let mut sys =
+            System::from_toml_str_with_sets("paper-l-ring.toml", samples::PAPER_L_RING_TOML, &sets)
+                .unwrap();
+        sys.attach_files(&samples::embedded).unwrap();
+        sys
+    }
+
+    fn dynamics(sys: &System) -> Dynamics {
+        let (s, r) = crate::post::run::cycle_tables(sys).unwrap();
+        let modes = crate::post::run::ring_modes(sys);
+        crate::solve::dynamics::assemble(sys, s, r, modes.as_deref()).unwrap()
+    }
+
+    /// With constant mesh stiffness the model is linear and time-invariant apart from the
+    /// damping coupling the start corrects for, so the periodic start is the steady state:
+    /// recording from t = 0 (no transient) gives the metrics of a long transient, and the
+    /// planned transient is short; a start at rest (the old start) would not.
+    #[test]
+    fn periodic_start_of_a_linear_system_is_its_steady_state() {
+        let base = [
+            ("mesh.time_varying", "\"constant\""),
+            ("errors.sun.eccentricity_um", "10"),
+        ];
+        let sys = paper(&base);
+        let d = dynamics(&sys);
+        assert!(d.start.periodic);
+        let t_tr = transient_time(&d.start.modes, d.start.scale, 1e-3);
+        assert!(t_tr < 0.15, "planned transient {t_tr} s");
+        let run = |decay: &str| {
+            let mut sets = base.to_vec();
+            sets.push(("solver.transient_decay", decay));
+            simulate(&paper(&sets), &OutputOptions::default()).unwrap()
+        };
+        let (none, long) = (run("0.999"), run("1e-9"));
+        assert!(none.f64("transient_duration") < 1e-3);
+        assert!(long.f64("transient_duration") > 0.3, "{}", long.f64("transient_duration"));
+        for key in [
+            "rms_rel_acc_sun_mean",
+            "rms_rel_acc_ring_mean",
+            "dynamic_factor_sun",
+            "dynamic_factor_ring",
+            "load_sharing_sun_max",
+        ] {
+            let (a, b) = (none.f64(key), long.f64(key));
+            assert!((a - b).abs() <= 1e-4 * b.abs() + 1e-6, "{key}: {a} vs {b}");
+        }
+        // The start at rest differs from that steady state by a visible free vibration.
+        let rest = d.static_equilibrium().unwrap();
+        let off = rest
+            .iter()
+            .zip(&d.start.q)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0f64, f64::max);
+        assert!(off > 1e-9, "{off}");
+    }
+
+    /// At 7000 rpm the linear response loses contact: the start falls back to the static
+    /// equilibrium at rest.
+    #[test]
+    fn contact_loss_falls_back_to_a_start_at_rest() {
+        let d = dynamics(&paper(&[("operating.sun_speed_rpm", "7000")]));
+        assert!(!d.start.periodic);
+        assert_eq!(d.start.q, d.static_equilibrium().unwrap());
+        assert!(d.start.v.iter().all(|&v| v == 0.0));
+        let d = dynamics(&paper(&[]));
+        assert!(d.start.periodic);
+    }
+
+    /// The transient criterion: relative to the scale, per channel, the slowest excited mode.
+    #[test]
+    fn transient_time_is_relative_to_the_scale() {
+        let m = |decay, s| ModeTransient {
+            decay,
+            size: [s, 0.0, 0.0],
+        };
+        let scale = [1.0, 1.0, 1.0];
+        // 1e-2 of the scale decays to 1e-3 in ln(10)/σ.
+        let t = transient_time(&[m(10.0, 1e-2), m(100.0, 1.0)], scale, 1e-3);
+        assert!((t - (10f64.ln() / 10.0).max(1000f64.ln() / 100.0)).abs() < 1e-12);
+        assert_eq!(transient_time(&[m(10.0, 1e-4)], scale, 1e-3), 0.0);
+        assert_eq!(transient_time(&[m(0.0, 1.0)], scale, 1e-3), f64::INFINITY);
+        assert_eq!(transient_time(&[m(10.0, 1.0)], [0.0; 3], 1e-3), 0.0);
+    }
+}
