@@ -35,6 +35,10 @@ pub struct StartPlan {
     /// `true`: the start is the LTI periodic steady state at t = 0; `false`: the static
     /// equilibrium at rest (the LTI response loses contact, so it is no start).
     pub periodic: bool,
+    /// `true`: the flexible ring's mean state is the rotating steady state of the planets'
+    /// mean loads with the ring modes' inertia and damping ([`rotation_generator`]); `false`:
+    /// the quasi-static one (or a rigid ring).
+    pub rotating: bool,
     /// Per non-rigid mode, the free vibration this start leaves.
     pub modes: Vec<ModeTransient>,
     /// Reference size per channel kind: the largest free vibration of any mode that a start at
@@ -91,6 +95,55 @@ fn fourier_lines(x: &[f64], h_max: usize) -> Vec<C> {
 /// lines drive the modes far above resonance).
 pub const TRANSIENT_STIFFNESS_HARMONICS: usize = 32;
 
+/// Largest relative frequency split of two ring modes still treated as twins by
+/// [`rotation_generator`] (the paper set's FE twins differ by 0.02–0.2 %), and the tolerance
+/// on the generator's velocity of the quasi-static state against its central difference.
+pub const TWIN_SPLIT: f64 = 1e-2;
+
+/// The rotation generator D of the ring modes (sparse (row, column, value)): a pattern that
+/// turns with the planets, w(θ, t) = w₀(θ − Ω_c t), moves the pair (φ₁, φ₂) of order m with
+/// θ_o,2 = θ_o,1 + π/(2m) (the cos and sin twins: equal amplitudes and mass, frequencies
+/// within [`TWIN_SPLIT`]; a split pair turns approximately) as
+/// η̇₁ = −mΩ_c η₂, η̇₂ = mΩ_c η₁ (cos m(θ − Ω_c t − θ_o) = cos m(θ − θ_o) cos mΩ_c t +
+/// sin m(θ − θ_o) sin mΩ_c t). A mode without a twin (or of order 0) does not turn. `None`
+/// for a rigid ring or a carrier at rest.
+fn rotation_generator(d: &Dynamics) -> Option<Vec<(usize, usize, f64)>> {
+    let r = d.ring.as_ref().filter(|r| r.omega_c != 0.0)?;
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+    let mut out = Vec::new();
+    for (k1, a) in r.modes.iter().enumerate() {
+        for (k2, b) in r.modes.iter().enumerate().skip(k1 + 1) {
+            if a.order == 0
+                || a.order != b.order
+                || !close(a.radial, b.radial)
+                || !close(a.tangential, b.tangential)
+                || !close(a.mass, b.mass)
+                || (a.omega - b.omega).abs() > TWIN_SPLIT * a.omega.max(b.omega)
+            {
+                continue;
+            }
+            let m = f64::from(a.order);
+            let (sn, cs) = (m * (b.theta_o - a.theta_o)).sin_cos();
+            if cs.abs() > 1e-9 {
+                continue;
+            }
+            let w = m * r.omega_c * sn.signum();
+            out.push((r.first + k1, r.first + k2, -w));
+            out.push((r.first + k2, r.first + k1, w));
+        }
+    }
+    Some(out)
+}
+
+/// D x for a sparse D.
+fn apply(dg: &[(usize, usize, f64)], x: &[f64], n: usize) -> Vec<f64> {
+    let mut y = vec![0.0; n];
+    for &(i, j, v) in dg {
+        y[i] += v * x[j];
+    }
+    y
+}
+
 /// Group `items` (ω first) into runs of equal frequency (relative 1e-9), ascending.
 fn frequency_bins<T>(mut items: Vec<(f64, T)>) -> Vec<(f64, Vec<T>)> {
     items.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -121,12 +174,16 @@ fn frequency_bins<T>(mut items: Vec<(f64, T)>) -> Vec<(f64, Vec<T>)> {
 /// q₁(t) = q̄ + Σ_ω Re(Q̂(ω) e^{iωt}), Q̂(ω) = Σ_k φ_k x_k(ω), with q̄ the mean static state.
 ///
 /// **Flexible ring.** The planets carry their mean loads round the ring, so the mean state
-/// rotates with them: q̄(t) = K̄(t)⁻¹ f̄(t) with the ring gradients at t, taken quasi-statically
-/// (the carrier orders m Ω_c lie far below the ring modes); the start adds its velocity at
-/// t = 0 (central difference). These lines are not put through the frozen-gradient modes:
-/// there a deformation that rotates with the planets would look like a load varying under a
-/// fixed planet (measured: a start on that response left the slowest ring mode half as
-/// excited as a start at rest, against 1/80 with the rotating mean state).
+/// rotates with them. In the carrier frame it is at rest: the ring-mode twins of each order m
+/// turn at m Ω_c (q̇ = D ξ, q̈ = D² ξ, D from [`rotation_generator`]) while the mesh deflections
+/// stay constant, so (K̄ + C_lin D + M D²) ξ = f̄: the static state plus the ring modes'
+/// centrifugal inertia −(mΩ_c)² and their damping on the pattern's motion through the ring;
+/// the start takes ξ and its velocity D ξ. (Without twins for every excited mode the
+/// quasi-static state K̄(t)⁻¹ f̄(t) is used, its velocity by central difference.) These loads
+/// are not put through the frozen-gradient modes as lines at m Ω_c: there a deformation that
+/// rotates with the planets would look like a load varying under a fixed planet (measured: a
+/// start on that response left the slowest ring mode half as excited as a start at rest,
+/// against 1/80 with the rotating mean state).
 ///
 /// **Residual, first order.** The true steady state differs from q₁ by what the LTI model
 /// leaves out; to first order (one Picard step of the periodic problem) that difference is the
@@ -137,9 +194,9 @@ fn frequency_bins<T>(mut items: Vec<(f64, T)>) -> Vec<(f64, Vec<T>)> {
 ///   ½ Re(AB e^{i(a+b)t}) + ½ Re(AB̄ e^{i(a−b)t}));
 /// * the modal coupling of the damping left out of the diagonal modal model (non-proportional
 ///   mesh and support damping and the gyroscopic terms), −Σ_{k≠m} C_mk iω x_k(ω) on mode m;
-/// * for a flexible ring, the inertia and damping the quasi-static rotating state leaves out,
-///   φ_k F̂ (1/(ω_k² − ω² + 2iσ_k ω) − 1/ω_k²) per ring line (an estimate only: on the
-///   frozen-gradient modes, see above).
+/// * only where the quasi-static rotating state is used: the inertia and damping it leaves
+///   out, φ_k F̂ (1/(ω_k² − ω² + 2iσ_k ω) − 1/ω_k²) per moving-load line (an estimate only:
+///   on the frozen-gradient modes, see above).
 ///
 /// **Start.** When the LTI response stays in contact on every mesh (δ̄_j − Σ_ω |D̂_j(ω)| > 0,
 /// D̂_j the deflection lines of mesh j including the errors): q₁(0) plus the rotating mean
@@ -149,8 +206,8 @@ fn frequency_bins<T>(mut items: Vec<(f64, T)>) -> Vec<(f64, Vec<T>)> {
 /// **What the start leaves.** Mode k's free vibration has amplitude
 /// A_k = √(Δη_k² + ((Δη̇_k + σ_k Δη_k)/ω_k)²), (Δη_k, Δη̇_k) the start's offset from the
 /// steady state at t = 0, and decays as e^{−σ_k t}. For the periodic start the offset is taken
-/// as the size of all three first-order corrections (the two the start contains bound what
-/// they leave, which is second order), for the start at rest as its offset from q₁ plus the
+/// as the size of the first-order corrections (those the start contains bound what they
+/// leave, which is second order), for the start at rest as its offset from q₁ plus the
 /// corrections. Its initial size in a channel is A_k times the mode's weight there:
 /// ω_k² |g_j·φ_k| for the relative acceleration of mesh j, |g_j·φ_k| for its deflection, the
 /// probe's radial displacement of φ_k for the rim. Rigid-body modes are skipped (as for the
@@ -185,9 +242,6 @@ pub fn start_plan(
     }
     let qbar = solve_dense(k_mean, &f, n)?;
     let q0 = d.static_equilibrium()?;
-    let dbar: Vec<f64> = (0..meshes)
-        .map(|j| ebar[j] + grads[j].iter().map(|&(i, g)| g * qbar[i]).sum::<f64>())
-        .collect();
 
     // The planets carry their mean loads round a flexible ring: the mean state rotates with
     // them, q̄(t) = K̄(t)⁻¹ f̄(t) with the ring gradients at t, quasi-statically (the carrier
@@ -215,6 +269,42 @@ pub fn start_plan(
         }
         _ => vec![0.0; n],
     };
+    // Exactly: in the carrier frame the rotating mean state ξ is at rest, the ring-mode pairs
+    // of each order m turn at m Ω_c (q̇ = D ξ, q̈ = D² ξ with D the rotation generator,
+    // [`rotation_generator`]), and the mesh deflections are constant (no mesh damping), so
+    // (K̄ + C_lin D + M D²) ξ = f̄: the quasi-static state plus the ring modes' centrifugal
+    // inertia −(mΩ_c)² and their damping 2ζω mΩ_c on the pattern's motion through the ring.
+    // Used where D reproduces the quasi-static velocity (every excited ring mode has its twin).
+    let rot = rotation_generator(d).filter(|dg| {
+        let dq = apply(dg, &qbar, n);
+        let scale = v_rot.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        dq.iter()
+            .zip(&v_rot)
+            .all(|(a, b)| (a - b).abs() <= TWIN_SPLIT * scale)
+    });
+    let (qbar, v_rot) = match &rot {
+        Some(dg) => {
+            let mut a = k_mean.to_vec();
+            for &(l, j, x) in dg {
+                // (C D)[i][j] += C[i][l] D[l][j]; (M D²)[i][j] += M_i D[i][l] D[l][j].
+                for i in 0..n {
+                    a[i * n + j] += d.c_lin[i * n + l] * x;
+                }
+                for &(i, l2, y) in dg {
+                    if l2 == l {
+                        a[i * n + j] += d.mass[i] * y * x;
+                    }
+                }
+            }
+            let xi = solve_dense(&a, &f, n)?;
+            let v = apply(dg, &xi, n);
+            (xi, v)
+        }
+        None => (qbar, v_rot),
+    };
+    let dbar: Vec<f64> = (0..meshes)
+        .map(|j| ebar[j] + grads[j].iter().map(|&(i, g)| g * qbar[i]).sum::<f64>())
+        .collect();
     // The lines: (ω, (target, F̂)); and the error lines (ω, (mesh, ê)) for the deflections.
     let mut lines: Vec<(f64, (usize, C))> = Vec::new();
     let mut errors: Vec<(f64, (usize, C))> = Vec::new();
@@ -441,7 +531,7 @@ pub fn start_plan(
     let corr_fix = corr.clone();
     // … and the inertia and damping the quasi-static rotating state leaves out:
     // x_dyn − x_static = φ_k F̂ (1/(ω_k² − ω² + 2iσ_k ω) − 1/ω_k²) per ring line.
-    for &(w, i, fh) in &ring_lines {
+    for &(w, i, fh) in ring_lines.iter().filter(|_| rot.is_none()) {
         for (mi, &k) in modes.iter().enumerate() {
             let p = (shapes[k][i] * fh.0, shapes[k][i] * fh.1);
             let dyn_ = cdiv(p, den(mi, w));
@@ -503,6 +593,7 @@ pub fn start_plan(
             q,
             v,
             periodic: true,
+            rotating: rot.is_some(),
             modes: periodic,
             scale,
         }
@@ -511,6 +602,7 @@ pub fn start_plan(
             q: q0,
             v: vec![0.0; n],
             periodic: false,
+            rotating: rot.is_some(),
             modes: rest,
             scale,
         }
@@ -598,7 +690,11 @@ mod tests {
         };
         let (none, long) = (run("0.999"), run("1e-9"));
         assert!(none.f64("transient_duration") < 1e-3);
-        assert!(long.f64("transient_duration") > 0.3, "{}", long.f64("transient_duration"));
+        assert!(
+            long.f64("transient_duration") > 0.3,
+            "{}",
+            long.f64("transient_duration")
+        );
         for key in [
             "rms_rel_acc_sun_mean",
             "rms_rel_acc_ring_mean",
@@ -629,6 +725,21 @@ mod tests {
         assert!(d.start.v.iter().all(|&v| v == 0.0));
         let d = dynamics(&paper(&[]));
         assert!(d.start.periodic);
+    }
+
+    /// The ring-mode twins of the paper set turn as pairs: D is skew, one pair per order
+    /// 1..=7 present twice (8 pairs), and the flexible-ring start uses the rotating state,
+    /// whose velocity matches the central difference of the quasi-static one.
+    #[test]
+    fn ring_twins_turn_with_the_planets() {
+        let d = dynamics(&paper(&[("ring.model", "\"modal\"")]));
+        let dg = rotation_generator(&d).unwrap();
+        assert_eq!(dg.len(), 16);
+        for &(i, j, v) in &dg {
+            assert!(dg.iter().any(|&(a, b, w)| a == j && b == i && w == -v));
+        }
+        assert!(d.start.rotating && d.start.periodic);
+        assert!(!dynamics(&paper(&[])).start.rotating);
     }
 
     /// The transient criterion: relative to the scale, per channel, the slowest excited mode.
