@@ -6,6 +6,8 @@
 #   bash benches/sweep_throughput.sh            # subset, 1 and 2 threads
 #   bash benches/sweep_throughput.sh --quick    # smaller subset (CI)
 #   bash benches/sweep_throughput.sh --full     # subset, then all of paper-fig12.toml on 2 threads
+#   bash benches/sweep_throughput.sh --compare OLD_BINARY
+#                                               # subset on 1 thread, OLD and this build interleaved
 #
 # Needs `cargo build --release` first. The machine is shared: compare the two thread counts
 # from one invocation only. Figures go to docs/PERFORMANCE.md.
@@ -15,13 +17,16 @@ exe="$PWD/target/release/gearsweep"
 [ -x "$exe" ] || { echo "build first: cargo build --release" >&2; exit 1; }
 step=230
 full=0
-for a in "$@"; do
-  case "$a" in
+old=""
+while [ $# -gt 0 ]; do
+  case "$1" in
     --quick) step=1150 ;;
     --full) full=1 ;;
+    --compare) old="$2"; shift; [ -x "$old" ] || { echo "--compare needs a binary" >&2; exit 2; } ;;
     --bench) ;;
-    *) echo "unknown argument $a" >&2; exit 2 ;;
+    *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
+  shift
 done
 work=$(mktemp -d /tmp/gearsweep-throughput.XXXXXX)
 trap 'rm -rf "$work"' EXIT
@@ -38,6 +43,15 @@ system = "$PWD/sweeps/systems/paper-l-ring.toml"
 batch_size = 64
 TOML
 now() { date +%s.%N; }
+if [ -n "$old" ]; then
+  for rep in 1 2; do for b in "$old" "$exe"; do
+    t0=$(now)
+    "$b" run "$work/subset.toml" --out "$work/cmp-$rep-$(basename "$b")-$RANDOM" --threads 1 --quiet
+    t1=$(now)
+    printf '%s  subset on 1 thread: %.2f s\n' "$b" "$(echo "$t1 - $t0" | bc -l)"
+  done; done
+  exit 0
+fi
 declare -A secs
 for threads in 1 2; do
   t0=$(now)

@@ -46,6 +46,20 @@ pub fn paper_l_ring(n: usize) -> System {
     )
 }
 
+/// The paper's set (as shipped: N = 3) with `key = value` overrides as on the command line
+/// (`--set`), its files attached from the embedded copies.
+pub fn paper_l_ring_with(sets: &[(&str, &str)]) -> System {
+    let sets: Vec<(String, String)> = sets
+        .iter()
+        .map(|(k, v)| (k.to_string(), v.to_string()))
+        .collect();
+    let mut sys = System::from_toml_str_with_sets("paper-l-ring.toml", PAPER_L_RING_TOML, &sets)
+        .expect("the shipped paper set with valid overrides");
+    sys.attach_files(&embedded)
+        .expect("the shipped paper set's files");
+    sys
+}
+
 /// The paper's set with `n` equally spaced planets even where they cannot be assembled (the
 /// paper's own choice for N = 4).
 pub fn paper_l_ring_forced(n: usize) -> System {

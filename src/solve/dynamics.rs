@@ -1161,15 +1161,19 @@ mod tests {
     use super::*;
     use crate::model::samples;
 
+    /// A flexible ring with every time-only term switched on (the last entry, backlash, is not
+    /// a time term).
+    const EVERY_TIME_TERM: [(&str, &str); 6] = [
+        ("ring.model", "\"modal\""),
+        ("errors.sun.eccentricity_um", "10"),
+        ("errors.ring.eccentricity_um", "5"),
+        ("errors.sun_mesh.amplitude_um", "[0.5, 0.2]"),
+        ("mesh.meshing_impact", "true"),
+        ("mesh.backlash_um", "20"),
+    ];
+
     fn paper(sets: &[(&str, &str)]) -> Dynamics {
-        let sets: Vec<(String, String)> = sets
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.to_string()))
-            .collect();
-        let mut sys =
-            System::from_toml_str_with_sets("paper-l-ring.toml", samples::PAPER_L_RING_TOML, &sets)
-                .unwrap();
-        sys.attach_files(&samples::embedded).unwrap();
+        let sys = samples::paper_l_ring_with(sets);
         let (s, r) = crate::post::run::cycle_tables(&sys).unwrap();
         let modes = crate::post::run::ring_modes(&sys);
         assemble(&sys, s, r, modes.as_deref()).unwrap()
@@ -1191,14 +1195,7 @@ mod tests {
     /// backlash) and on states that put meshes in and out of contact.
     #[test]
     fn cached_time_terms_equal_the_direct_evaluation() {
-        let d = paper(&[
-            ("ring.model", "\"modal\""),
-            ("errors.sun.eccentricity_um", "10"),
-            ("errors.ring.eccentricity_um", "5"),
-            ("errors.sun_mesh.amplitude_um", "[0.5, 0.2]"),
-            ("mesh.meshing_impact", "true"),
-            ("mesh.backlash_um", "20"),
-        ]);
+        let d = paper(&EVERY_TIME_TERM);
         assert!(d.ring.as_ref().is_some_and(|r| r.modes.len() == 20));
         assert!(d.meshes.iter().any(|m| !m.impact.is_empty()));
         let q0 = d.static_equilibrium().unwrap();
@@ -1252,13 +1249,7 @@ mod tests {
     /// mesh cycles in turn (crossing the re-synchronisation), after a jump, and back.
     #[test]
     fn time_grid_equals_the_direct_time_terms() {
-        let d = paper(&[
-            ("ring.model", "\"modal\""),
-            ("errors.sun.eccentricity_um", "10"),
-            ("errors.ring.eccentricity_um", "5"),
-            ("errors.sun_mesh.amplitude_um", "[0.5, 0.2]"),
-            ("mesh.meshing_impact", "true"),
-        ]);
+        let d = paper(&EVERY_TIME_TERM[..5]);
         assert!(d.meshes.iter().any(|m| !m.sinusoids.is_empty()));
         let spm = 64;
         let h = 1.0 / (d.f_mesh * spm as f64);

@@ -651,15 +651,7 @@ mod tests {
     use crate::post::run::simulate;
 
     fn paper(sets: &[(&str, &str)]) -> System {
-        let sets: Vec<(String, String)> = sets
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.to_string()))
-            .collect();
-        let mut sys =
-            System::from_toml_str_with_sets("paper-l-ring.toml", samples::PAPER_L_RING_TOML, &sets)
-                .unwrap();
-        sys.attach_files(&samples::embedded).unwrap();
-        sys
+        samples::paper_l_ring_with(sets)
     }
 
     fn dynamics(sys: &System) -> Dynamics {
