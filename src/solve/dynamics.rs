@@ -487,19 +487,25 @@ impl Dynamics {
         }
     }
 
-    /// Accelerations a = M⁻¹ (f_ext − K q − C v − Σ F_j g_j) at (t, q, v); mesh states into
-    /// `states`.
+    /// The linear part of the forces, f_ext − K_lin q − C_lin v, into `a` (compressed rows).
     #[inline]
-    pub fn accel(&self, t: f64, q: &[f64], v: &[f64], a: &mut [f64], states: &mut [MeshState]) {
-        let n = self.n;
-        for i in 0..n {
+    fn linear_part(&self, q: &[f64], v: &[f64], a: &mut [f64]) {
+        for (i, ai) in a.iter_mut().enumerate().take(self.n) {
             let mut s = self.f_ext[i];
             for e in self.lin_ptr[i]..self.lin_ptr[i + 1] {
                 let j = self.lin_cols[e];
                 s -= self.lin_k[e] * q[j] + self.lin_c[e] * v[j];
             }
-            a[i] = s;
+            *ai = s;
         }
+    }
+
+    /// Accelerations a = M⁻¹ (f_ext − K q − C v − Σ F_j g_j) at (t, q, v); mesh states into
+    /// `states`.
+    #[inline]
+    pub fn accel(&self, t: f64, q: &[f64], v: &[f64], a: &mut [f64], states: &mut [MeshState]) {
+        let n = self.n;
+        self.linear_part(q, v, a);
         for j in 0..self.meshes.len() {
             let st = self.mesh_state(j, t, q, v);
             let f = st.force + st.impact;
@@ -781,14 +787,7 @@ impl Dynamics {
         states: &mut [MeshState],
     ) {
         let n = self.n;
-        for i in 0..n {
-            let mut s = self.f_ext[i];
-            for e in self.lin_ptr[i]..self.lin_ptr[i + 1] {
-                let j = self.lin_cols[e];
-                s -= self.lin_k[e] * q[j] + self.lin_c[e] * v[j];
-            }
-            a[i] = s;
-        }
+        self.linear_part(q, v, a);
         for j in 0..self.meshes.len() {
             let st = self.mesh_state_with(j, tt, q, v);
             let f = st.force + st.impact;
