@@ -20,7 +20,6 @@
 use std::path::{Path, PathBuf};
 
 use crate::cli::Failure;
-use crate::sweep::plan::Plan;
 
 /// Arguments of `k8s`.
 #[derive(Debug, clap::Args)]
@@ -246,15 +245,7 @@ spec:
 
 pub(crate) fn run(a: &K8sArgs) -> Result<(), Failure> {
     // Validate the sweep now, so a bad file fails here and not in every pod.
-    let plan = Plan::load(&a.sweep, true)?;
-    if a.shards == 0 || a.shards > plan.total.max(1) {
-        return Err(Failure::Input(format!(
-            "--shards {}: must lie in 1..={} (the sweep has {} runs)",
-            a.shards,
-            plan.total.max(1),
-            plan.total
-        )));
-    }
+    let plan = crate::cli::load_sharded(&a.sweep, a.shards)?;
     // Kubernetes caps completions of an Indexed Job at 100 000.
     if a.shards > 100_000 {
         return Err(Failure::Input(format!(

@@ -194,6 +194,20 @@ pub(crate) fn load_system_with(path: &Path, sets: &[(String, String)]) -> Result
     Ok(sys)
 }
 
+/// Load and validate the sweep `path` for `shards` array tasks (`slurm`, `k8s`): the shard
+/// count must lie in 1..=runs, so no task is empty.
+pub(crate) fn load_sharded(path: &Path, shards: u64) -> Result<crate::sweep::plan::Plan, Failure> {
+    let plan = crate::sweep::plan::Plan::load(path, true)?;
+    if shards == 0 || shards > plan.total.max(1) {
+        return Err(Failure::Input(format!(
+            "--shards {shards}: must lie in 1..={} (the sweep has {} runs)",
+            plan.total.max(1),
+            plan.total
+        )));
+    }
+    Ok(plan)
+}
+
 fn schema(which: &str) -> Result<(), Failure> {
     let s = match which {
         "system" => crate::model::raw::system_schema_json(),

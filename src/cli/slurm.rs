@@ -11,7 +11,6 @@
 use std::path::PathBuf;
 
 use crate::cli::Failure;
-use crate::sweep::plan::Plan;
 
 /// Arguments of `slurm`.
 #[derive(Debug, clap::Args)]
@@ -54,15 +53,7 @@ fn valid_array(list: &str, shards: u64) -> bool {
 
 pub(crate) fn run(a: &SlurmArgs) -> Result<(), Failure> {
     // Validate the sweep now, so a bad file fails here and not in every task.
-    let plan = Plan::load(&a.sweep, true)?;
-    if a.shards == 0 || a.shards > plan.total.max(1) {
-        return Err(Failure::Input(format!(
-            "--shards {}: must lie in 1..={} (the sweep has {} runs)",
-            a.shards,
-            plan.total.max(1),
-            plan.total
-        )));
-    }
+    let plan = crate::cli::load_sharded(&a.sweep, a.shards)?;
     if a.parallel == Some(0) || a.threads == 0 {
         return Err(Failure::Input(
             "--parallel and --threads must be ≥ 1".into(),
