@@ -39,6 +39,9 @@ pub struct StartPlan {
     /// mean loads with the ring modes' inertia and damping ([`rotation_generator`]); `false`:
     /// the quasi-static one (or a rigid ring).
     pub rotating: bool,
+    /// Picard steps of the periodic problem the start contains (1 or 2; 0 for a start at
+    /// rest).
+    pub picard_steps: usize,
     /// Per non-rigid mode, the free vibration this start leaves.
     pub modes: Vec<ModeTransient>,
     /// Reference size per channel kind: the largest free vibration of any mode that a start at
@@ -458,91 +461,73 @@ pub fn start_plan(
         dbar[j] - swing > 0.0
     });
 
-    // Residual of q₁ in the full equations, as lines: parametric products along g_j …
-    let mut residual: Vec<(f64, (usize, C))> = Vec::new();
-    for (j, m) in d.meshes.iter().enumerate() {
-        for (hi, &kh) in k_lines[m.cycle].iter().enumerate() {
-            let kz = cmul(kh, lag(j, hi + 1));
-            let wh = wm * (hi + 1) as f64;
-            for (b, (w, _)) in bins.iter().enumerate() {
-                let dz = dhat[j][b];
-                let sum = cmul(kz, dz);
-                residual.push((wh + w, (j, (-0.5 * sum.0, -0.5 * sum.1))));
-                let diff = cmul(kz, conj(dz));
-                let (wd, z) = if wh - w >= 0.0 {
-                    (wh - w, diff)
-                } else {
-                    (w - wh, conj(diff))
-                };
-                residual.push((wd, (j, (-0.5 * z.0, -0.5 * z.1))));
+    // The residual of q₁ in the full equations and its response, twice (two Picard steps of
+    // the periodic problem): c₁ from q₁'s lines (deflections including the errors), c₂ from
+    // c₁'s.
+    // Φᵀ C Φ without its diagonal (the coupling the diagonal modal model leaves out),
+    // c_off[k nm + m] = φ_kᵀ C φ_m.
+    let mut c_off = vec![0.0; nm * nm];
+    for (ki, &a) in modes.iter().enumerate() {
+        let cphi: Vec<f64> = (0..n)
+            .map(|i| (0..n).map(|j| c_mean[i * n + j] * shapes[a][j]).sum())
+            .collect();
+        for (mi, &b) in modes.iter().enumerate() {
+            if mi != ki {
+                c_off[ki * nm + mi] = (0..n).map(|i| shapes[b][i] * cphi[i]).sum();
             }
         }
     }
-    // Δη_k, Δη̇_k of the first-order correction at t = 0.
-    let mut corr = vec![(0.0f64, 0.0f64); nm];
-    fn add_to(corr: &mut [(f64, f64)], mi: usize, w: f64, y: C) {
-        corr[mi].0 += y.0;
-        corr[mi].1 -= w * y.1;
-    }
-
-    for (w, fs) in frequency_bins(residual) {
-        let mut fj = vec![(0.0, 0.0); meshes];
-        for (j, z) in fs {
-            fj[j].0 += z.0;
-            fj[j].1 += z.1;
-        }
-        for mi in 0..nm {
-            let p = (0..meshes).fold((0.0, 0.0), |s, j| {
-                (s.0 + p_mesh[mi][j] * fj[j].0, s.1 + p_mesh[mi][j] * fj[j].1)
-            });
-            add_to(&mut corr, mi, w, cdiv(p, den(mi, w)));
-        }
-    }
-    // … and the off-diagonal modal damping and gyroscopic coupling, mode by mode.
-    let c_modal: Vec<Vec<f64>> = modes
-        .iter()
-        .map(|&a| {
-            let cphi: Vec<f64> = (0..n)
-                .map(|i| (0..n).map(|j| c_mean[i * n + j] * shapes[a][j]).sum())
-                .collect();
-            modes
-                .iter()
-                .map(|&b| (0..n).map(|i| shapes[b][i] * cphi[i]).sum())
-                .collect()
-        })
-        .collect();
-    for (b, (w, _)) in bins.iter().enumerate() {
-        for mi in 0..nm {
-            let mut p = (0.0, 0.0);
-            for ki in 0..nm {
-                if ki != mi {
-                    // −C_mk iω x_k, with c_modal[k][m] = φ_kᵀ C φ_m, row m of Φᵀ C Φ.
-                    let c = c_modal[ki][mi];
-                    p.0 += c * w * x[b][ki].1;
-                    p.1 -= c * w * x[b][ki].0;
-                }
-            }
-            add_to(&mut corr, mi, *w, cdiv(p, den(mi, *w)));
+    let pic = Picard {
+        wm,
+        kz: d
+            .meshes
+            .iter()
+            .enumerate()
+            .map(|(j, m)| {
+                k_lines[m.cycle]
+                    .iter()
+                    .enumerate()
+                    .map(|(hi, &kh)| cmul(kh, lag(j, hi + 1)))
+                    .collect()
+            })
+            .collect(),
+        p_mesh: &p_mesh,
+        lambda: modes.iter().map(|&k| lambdas[k]).collect(),
+        sigma: modes.iter().map(|&k| sigma[k]).collect(),
+        c_off: &c_off,
+    };
+    let mut w_in: Vec<f64> = bins.iter().map(|(w, _)| *w).collect();
+    let (mut x_in, mut d_in) = (x.clone(), dhat.clone());
+    let mut corr: Vec<Vec<(f64, f64)>> = Vec::with_capacity(PICARD_STEPS);
+    for step in 0..PICARD_STEPS {
+        let (w_out, x_out) = pic.step(&w_in, &x_in, &d_in);
+        corr.push(at_zero(&w_out, &x_out, nm));
+        if step + 1 < PICARD_STEPS {
+            d_in = pic.deflections(&x_out);
+            (w_in, x_in) = (w_out, x_out);
         }
     }
 
-    // The start takes these first-order corrections in (one Picard step); the ring lines'
-    // below are only an estimate (the frozen-gradient modes misplace the rotating load).
-    let corr_fix = corr.clone();
-    // … and the inertia and damping the quasi-static rotating state leaves out:
+    // The inertia and damping the quasi-static rotating state leaves out (an estimate only:
+    // the frozen-gradient modes misplace the rotating load, so it is not put into the start):
     // x_dyn − x_static = φ_k F̂ (1/(ω_k² − ω² + 2iσ_k ω) − 1/ω_k²) per ring line.
+    let mut ring_est = vec![(0.0f64, 0.0f64); nm];
     for &(w, i, fh) in ring_lines.iter().filter(|_| rot.is_none()) {
         for (mi, &k) in modes.iter().enumerate() {
             let p = (shapes[k][i] * fh.0, shapes[k][i] * fh.1);
-            let dyn_ = cdiv(p, den(mi, w));
+            let dyn_ = cdiv(p, pic.den(mi, w));
             let lam = lambdas[k];
-            add_to(&mut corr, mi, w, (dyn_.0 - p.0 / lam, dyn_.1 - p.1 / lam));
+            let y = (dyn_.0 - p.0 / lam, dyn_.1 - p.1 / lam);
+            ring_est[mi].0 += y.0;
+            ring_est[mi].1 -= w * y.1;
         }
     }
-
-    // Per mode: the offsets of the two starts from the steady state, and their sizes.
+    // Per mode: the offsets of the starts from the steady state, and their sizes. Each
+    // correction the start contains bounds what it leaves (the next one).
     let mut rest = Vec::with_capacity(nm);
     let mut periodic = Vec::with_capacity(nm);
+    let mut taken = Vec::with_capacity(nm);
+    let mut steps_taken = 1;
     for (mi, &k) in modes.iter().enumerate() {
         let phi = &shapes[k];
         let lam = lambdas[k];
@@ -564,9 +549,31 @@ pub fn start_plan(
                 size: [lam * gmax * amp, gmax * amp, rim * amp],
             }
         };
-        // At rest: offset from the LTI steady state plus its correction.
-        rest.push(sizes(eta0 - eta - corr[mi].0, -eta_dot - corr[mi].1));
-        periodic.push(sizes(-corr[mi].0, -corr[mi].1));
+        // The corrections this mode's start takes: c₁, then c_k while the series contracts
+        // (|c_k| ≤ [`PICARD_CONTRACTION`] |c_{k−1}|); what it leaves is bounded by the last
+        // one taken, or by the first one refused if that is larger.
+        let amp = |c: (f64, f64)| c.0.hypot((c.1 + s * c.0) / wk);
+        let mut used = 1;
+        while used < corr.len()
+            && amp(corr[used][mi]) <= PICARD_CONTRACTION * amp(corr[used - 1][mi])
+        {
+            used += 1;
+        }
+        let (mut de, mut dv) = (0.0, 0.0);
+        for c in &corr[..used] {
+            de += c[mi].0;
+            dv += c[mi].1;
+        }
+        let mut last = corr[used - 1][mi];
+        if used < corr.len() && amp(corr[used][mi]) > amp(last) {
+            last = corr[used][mi];
+        }
+        let re = ring_est[mi];
+        // At rest: offset from the LTI steady state plus its corrections.
+        rest.push(sizes(eta0 - eta - de - re.0, -eta_dot - dv - re.1));
+        periodic.push(sizes(-last.0 - re.0, -last.1 - re.1));
+        taken.push((de, dv));
+        steps_taken = steps_taken.max(used);
     }
     let mut scale = [0.0f64; 3];
     for m in &rest {
@@ -584,9 +591,10 @@ pub fn start_plan(
             }
         }
         for (mi, &k) in modes.iter().enumerate() {
+            let (de, dv) = taken[mi];
             for i in 0..n {
-                q[i] += shapes[k][i] * corr_fix[mi].0;
-                v[i] += shapes[k][i] * corr_fix[mi].1;
+                q[i] += shapes[k][i] * de;
+                v[i] += shapes[k][i] * dv;
             }
         }
         StartPlan {
@@ -594,6 +602,7 @@ pub fn start_plan(
             v,
             periodic: true,
             rotating: rot.is_some(),
+            picard_steps: steps_taken,
             modes: periodic,
             scale,
         }
@@ -603,10 +612,173 @@ pub fn start_plan(
             v: vec![0.0; n],
             periodic: false,
             rotating: rot.is_some(),
+            picard_steps: 0,
             modes: rest,
             scale,
         }
     })
+}
+
+/// Picard steps of the periodic problem computed for the start ([`start_plan`]).
+pub const PICARD_STEPS: usize = 3;
+
+/// The largest ratio |c_k| / |c_{k−1}| of a mode's successive Picard corrections for which
+/// its start takes c_k: below it the corrections fall off fast enough (a geometric series of
+/// ratio ≤ ½) that the last one taken bounds the rest.
+pub const PICARD_CONTRACTION: f64 = 0.5;
+
+/// Products of a stiffness line and a deflection line smaller than this share of the largest
+/// are left out of a Picard step's residual (each changes the corrections by less than that
+/// share of the largest forcing).
+pub const PICARD_PRUNE: f64 = 1e-6;
+
+/// What a Picard step of the periodic problem needs: the mesh-stiffness lines per mesh, the
+/// modal weights of the meshes, the diagonal modal model and the modal damping matrix.
+struct Picard<'a> {
+    /// Mesh frequency ω_m (rad/s).
+    wm: f64,
+    /// Per mesh j: stiffness lines K_h e^{−2πi h γ_j}, h = 1, 2, …
+    kz: Vec<Vec<C>>,
+    /// g_j · φ_k, per non-rigid mode k and mesh j.
+    p_mesh: &'a [Vec<f64>],
+    /// ω_k² per non-rigid mode.
+    lambda: Vec<f64>,
+    /// σ_k per non-rigid mode.
+    sigma: Vec<f64>,
+    /// φ_kᵀ C φ_m at [k nm + m], zero on the diagonal.
+    c_off: &'a [f64],
+}
+
+impl Picard<'_> {
+    /// The modal denominator ω_k² − ω² + 2iσ_k ω.
+    fn den(&self, mi: usize, w: f64) -> C {
+        (self.lambda[mi] - w * w, 2.0 * self.sigma[mi] * w)
+    }
+
+    /// Deflection lines Σ_k (g_j · φ_k) x_k of modal lines, `[mesh][line]`.
+    fn deflections(&self, x: &[Vec<C>]) -> Vec<Vec<C>> {
+        let meshes = self.kz.len();
+        (0..meshes)
+            .map(|j| {
+                x.iter()
+                    .map(|xb| {
+                        xb.iter().enumerate().fold((0.0, 0.0), |s, (mi, z)| {
+                            let p = self.p_mesh[mi][j];
+                            (s.0 + p * z.0, s.1 + p * z.1)
+                        })
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// One step: the residual forces of response lines (frequencies `w`, modal lines `x`
+    /// `[line][mode]`, deflection lines `dl` `[mesh][line]`) in the full equations, and their
+    /// steady response on the diagonal modal model (frequencies, modal lines):
+    /// * the parametric term −(k_j(t) − k̄_j) δ_j(t) g_j: stiffness line K_h times deflection
+    ///   line D̂ gives −½ K_h D̂ at hω_m + ω and −½ K_h D̂* at hω_m − ω
+    ///   (Re(A e^{iat}) Re(B e^{ibt}) = ½ Re(AB e^{i(a+b)t}) + ½ Re(AB̄ e^{i(a−b)t}));
+    /// * the modal damping coupling left out of the diagonal model, −Σ_{k≠m} C_mk iω x_k on m.
+    ///
+    /// Lines of equal frequency (relative 1e-9) share a bin.
+    fn step(&self, w: &[f64], x: &[Vec<C>], dl: &[Vec<C>]) -> (Vec<f64>, Vec<Vec<C>>) {
+        let nb = w.len();
+        let meshes = self.kz.len();
+        let nm = self.lambda.len();
+        let hmax = self.kz.iter().map(Vec::len).max().unwrap_or(0);
+        let mag = |z: &C| z.0.hypot(z.1);
+        let kmax: Vec<f64> = (0..hmax)
+            .map(|h| {
+                self.kz
+                    .iter()
+                    .filter_map(|k| k.get(h).map(mag))
+                    .fold(0.0, f64::max)
+            })
+            .collect();
+        let dmax: Vec<f64> = (0..nb)
+            .map(|b| dl.iter().map(|d| mag(&d[b])).fold(0.0, f64::max))
+            .collect();
+        let top =
+            kmax.iter().fold(0.0f64, |a, &x| a.max(x)) * dmax.iter().fold(0.0f64, |a, &x| a.max(x));
+        // The products (h, b) of at least PICARD_PRUNE of the largest.
+        let pairs: Vec<(usize, usize)> = (0..hmax)
+            .flat_map(|h| (0..nb).map(move |b| (h, b)))
+            .filter(|&(h, b)| kmax[h] * dmax[b] >= PICARD_PRUNE * top && top > 0.0)
+            .collect();
+        // Frequencies: pair p's sum at 2p, its difference at 2p + 1, the damping coupling of
+        // line b at 2 pairs + b.
+        let mut tab: Vec<(f64, usize)> = Vec::with_capacity(2 * pairs.len() + nb);
+        for (p, &(h, b)) in pairs.iter().enumerate() {
+            let wh = self.wm * (h + 1) as f64;
+            tab.push((wh + w[b], 2 * p));
+            tab.push(((wh - w[b]).abs(), 2 * p + 1));
+        }
+        let damping = 2 * pairs.len();
+        for (b, &wb) in w.iter().enumerate() {
+            tab.push((wb, damping + b));
+        }
+        tab.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut bin = vec![0usize; tab.len()];
+        let mut freq: Vec<f64> = Vec::new();
+        for &(f, e) in &tab {
+            match freq.last() {
+                Some(&f0) if (f - f0).abs() <= 1e-9 * f0.abs().max(1.0) => {}
+                _ => freq.push(f),
+            }
+            bin[e] = freq.len() - 1;
+        }
+        let mut force = vec![vec![(0.0, 0.0); meshes]; freq.len()];
+        for (p, &(h, b)) in pairs.iter().enumerate() {
+            let wh = self.wm * (h + 1) as f64;
+            for (j, kz) in self.kz.iter().enumerate() {
+                let Some(&k) = kz.get(h) else { continue };
+                let dz = dl[j][b];
+                let sum = cmul(k, dz);
+                let f = &mut force[bin[2 * p]][j];
+                *f = (f.0 - 0.5 * sum.0, f.1 - 0.5 * sum.1);
+                let diff = cmul(k, conj(dz));
+                let z = if wh - w[b] >= 0.0 { diff } else { conj(diff) };
+                let f = &mut force[bin[2 * p + 1]][j];
+                *f = (f.0 - 0.5 * z.0, f.1 - 0.5 * z.1);
+            }
+        }
+        let mut out = vec![vec![(0.0, 0.0); nm]; freq.len()];
+        for (b, &wb) in w.iter().enumerate() {
+            let o = &mut out[bin[damping + b]];
+            for (ki, &xk) in x[b].iter().enumerate() {
+                // −C_mk iω x_k.
+                let (re, im) = (wb * xk.1, -wb * xk.0);
+                for (om, &c) in o.iter_mut().zip(&self.c_off[ki * nm..(ki + 1) * nm]) {
+                    om.0 += c * re;
+                    om.1 += c * im;
+                }
+            }
+        }
+        for (o, (f, &wo)) in out.iter_mut().zip(force.iter().zip(&freq)) {
+            for (mi, om) in o.iter_mut().enumerate() {
+                let pm = &self.p_mesh[mi];
+                let mut p = *om;
+                for (j, fj) in f.iter().enumerate() {
+                    p = (p.0 + pm[j] * fj.0, p.1 + pm[j] * fj.1);
+                }
+                *om = cdiv(p, self.den(mi, wo));
+            }
+        }
+        (freq, out)
+    }
+}
+
+/// The value and rate (Δη_k, Δη̇_k) at t = 0 of modal lines Re(x_k e^{iωt}), per mode (`nm`
+/// modes).
+fn at_zero(w: &[f64], x: &[Vec<C>], nm: usize) -> Vec<(f64, f64)> {
+    let mut out = vec![(0.0, 0.0); nm];
+    for (xb, &wb) in x.iter().zip(w) {
+        for (o, z) in out.iter_mut().zip(xb) {
+            o.0 += z.0;
+            o.1 -= wb * z.1;
+        }
+    }
+    out
 }
 
 /// Transient length (s) after which every mode's free vibration from the start has decayed to
@@ -683,7 +855,7 @@ mod tests {
         let (none, long) = (run("0.999"), run("1e-9"));
         assert!(none.f64("transient_duration") < 1e-3);
         assert!(
-            long.f64("transient_duration") > 0.3,
+            long.f64("transient_duration") > 0.2,
             "{}",
             long.f64("transient_duration")
         );
@@ -705,6 +877,38 @@ mod tests {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0f64, f64::max);
         assert!(off > 1e-9, "{off}");
+    }
+
+    /// The reference run (flexible ring, sun eccentricity, 1128 rpm): the Picard corrections
+    /// contract, the start takes more than the first, and the transient planned from what it
+    /// leaves is short, yet the metrics equal those after a long transient (decay 1e-9).
+    #[test]
+    fn later_picard_steps_shorten_the_transient_without_loss() {
+        let base = [
+            ("ring.model", "\"modal\""),
+            ("errors.sun.eccentricity_um", "10"),
+        ];
+        let d = dynamics(&paper(&base));
+        assert!(d.start.periodic && d.start.picard_steps >= 2);
+        let run = |decay: &str| {
+            let mut sets = base.to_vec();
+            sets.push(("solver.transient_decay", decay));
+            simulate(&paper(&sets), &OutputOptions::default()).unwrap()
+        };
+        let (short, long) = (run("1e-3"), run("1e-9"));
+        assert!(short.f64("transient_duration") < 0.1);
+        assert!(long.f64("transient_duration") > 1.0);
+        for key in [
+            "rms_rel_acc_sun_max",
+            "rms_rel_acc_ring_max",
+            "dynamic_factor_sun",
+            "dynamic_factor_ring",
+            "load_sharing_sun_max",
+            "load_sharing_ring_max",
+        ] {
+            let (a, b) = (short.f64(key), long.f64(key));
+            assert!((a - b).abs() <= 1e-4 * b.abs(), "{key}: {a} vs {b}");
+        }
     }
 
     /// At 7000 rpm the linear response loses contact: the start falls back to the static
