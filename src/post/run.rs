@@ -185,20 +185,53 @@ pub fn rim_stats(s: &Solved) -> Option<RimStats> {
         .filter(|&j| r.kinds[j] == MeshKind::RingPlanet)
         .map(|j| (r.planets[j], metrics::mean(&r.column(&r.force, j))))
         .collect();
-    // Quasi-static rim under the mean loads: Σ_k probe_k Σ_p −F̄_p G_kp(t) / K_kk, the
-    // gradients of all modes from one sin_cos per planet (RingCoupling::gradients_into).
+    // Quasi-static rim under the mean loads: Σ_k probe_k Σ_p −F̄_p G_kp(t) / K_kk. With
+    // G_kp = Re((a_k − i b_k) e^{i m_k(θ_p − θ_o,k)}) and θ_p = ψ_p + Ω_c t (the gradients of
+    // RingCoupling::gradients_from) it is a sum over the orders m of Re(Z_m e^{imΩ_c t}),
+    // Z_m = −(Σ_{k of order m} w_k (a_k − i b_k) e^{−imθ_o,k}) (Σ_p F̄_p e^{imψ_p}), evaluated
+    // per sample from the powers of the phasor e^{iΩ_c t} (advanced by e^{iΩ_c dt}, re-set
+    // with sin_cos every 1024 samples).
     let weight: Vec<f64> = (0..nm)
         .map(|k| ring.probe(k) / d.k_lin[(ring.first + k) * d.n + ring.first + k])
         .collect();
-    let (mut g, mut dg) = (vec![0.0; nm], vec![0.0; nm]);
-    let mut cs = vec![0.0; 2 * (ring.max_order + 1)];
+    let cmul = |x: (f64, f64), y: (f64, f64)| (x.0 * y.0 - x.1 * y.1, x.0 * y.1 + x.1 * y.0);
+    let z_m: Vec<(f64, f64)> = (0..=ring.max_order)
+        .map(|m| {
+            let mut a = (0.0, 0.0);
+            for (cf, &w) in ring
+                .coef
+                .iter()
+                .zip(&weight)
+                .filter(|(cf, _)| cf.order == m)
+            {
+                let z = cmul((cf.a, -cf.b), (cf.cos_o, -cf.sin_o));
+                a = (a.0 + w * z.0, a.1 + w * z.1);
+            }
+            let mut b = (0.0, 0.0);
+            for &(p, f) in &f_mean {
+                let (sn, cs) = (m as f64 * ring.angles[p]).sin_cos();
+                b = (b.0 + f * cs, b.1 + f * sn);
+            }
+            let z = cmul(a, b);
+            (-z.0, -z.1)
+        })
+        .collect();
+    let (sd, cd) = (ring.omega_c * r.dt).sin_cos();
+    let mut z = (1.0, 0.0);
     let mut qs = vec![0.0; r.samples];
     for (i, w) in qs.iter_mut().enumerate() {
-        let t = r.t0 + i as f64 * r.dt;
-        for &(p, f) in &f_mean {
-            ring.gradients_into(p, t, &mut g, &mut dg, &mut cs);
-            *w -= f * g.iter().zip(&weight).map(|(a, b)| a * b).sum::<f64>();
+        if i % 1024 == 0 {
+            let (sn, cs) = (ring.omega_c * (r.t0 + i as f64 * r.dt)).sin_cos();
+            z = (cs, sn);
         }
+        let mut p = (1.0, 0.0);
+        let mut acc = z_m[0].0;
+        for zm in &z_m[1..] {
+            p = cmul(p, z);
+            acc += zm.0 * p.0 - zm.1 * p.1;
+        }
+        *w = acc;
+        z = cmul(z, (cd, sd));
     }
     let fl: Vec<f64> = r.rim.iter().zip(&qs).map(|(a, b)| a - b).collect();
     let p2p = |x: &[f64]| {

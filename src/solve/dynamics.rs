@@ -424,15 +424,13 @@ pub struct Dynamics {
     pub start: StartPlan,
     /// Ring modes and their coupling (`None` for a rigid ring).
     pub ring: Option<RingCoupling>,
-    /// The linear part in compressed rows for the hot path: row i spans
-    /// `lin_cols[lin_ptr[i]..lin_ptr[i + 1]]` with stiffness `lin_k` and damping `lin_c`.
-    pub lin_ptr: Vec<usize>,
-    /// Column indices of the linear part.
-    pub lin_cols: Vec<usize>,
-    /// Stiffness entries of the linear part.
-    pub lin_k: Vec<f64>,
-    /// Damping entries of the linear part.
-    pub lin_c: Vec<f64>,
+    /// The linear part for the hot path: its diagonal (stiffness, damping) …
+    pub lin_diag: Vec<(f64, f64)>,
+    /// … and its off-diagonal entries in compressed rows: `(row, first, end)` for each row
+    /// with entries, spanning `lin_off[first..end]`.
+    pub lin_rows: Vec<(usize, usize, usize)>,
+    /// Off-diagonal entries of the linear part (column, stiffness, damping).
+    pub lin_off: Vec<(usize, f64, f64)>,
 }
 
 impl Dynamics {
@@ -487,16 +485,27 @@ impl Dynamics {
         }
     }
 
-    /// The linear part of the forces, f_ext − K_lin q − C_lin v, into `a` (compressed rows).
+    /// The linear part of the forces, f_ext − K_lin q − C_lin v, into `a`: the diagonal in one
+    /// pass, then the off-diagonal entries by compressed rows (two partial sums per row).
     #[inline]
     fn linear_part(&self, q: &[f64], v: &[f64], a: &mut [f64]) {
-        for (i, ai) in a.iter_mut().enumerate().take(self.n) {
-            let mut s = self.f_ext[i];
-            for e in self.lin_ptr[i]..self.lin_ptr[i + 1] {
-                let j = self.lin_cols[e];
-                s -= self.lin_k[e] * q[j] + self.lin_c[e] * v[j];
+        let n = self.n;
+        let (q, v, a) = (&q[..n], &v[..n], &mut a[..n]);
+        for (((ai, &f), &(k, c)), (&qi, &vi)) in a
+            .iter_mut()
+            .zip(&self.f_ext)
+            .zip(&self.lin_diag)
+            .zip(q.iter().zip(v))
+        {
+            *ai = f - k * qi - c * vi;
+        }
+        for &(i, first, end) in &self.lin_rows {
+            let (mut sk, mut sc) = (0.0, 0.0);
+            for &(j, k, c) in &self.lin_off[first..end] {
+                sk += k * q[j];
+                sc += c * v[j];
             }
-            *ai = s;
+            a[i] -= sk + sc;
         }
     }
 
@@ -759,9 +768,9 @@ impl Dynamics {
             let dg = &tt.ring_dg[m.planet * nm..(m.planet + 1) * nm];
             let qm = &q[r.first..r.first + nm];
             let vm = &v[r.first..r.first + nm];
-            for k in 0..nm {
-                delta += g[k] * qm[k];
-                delta_dot += g[k] * vm[k] + dg[k] * qm[k];
+            for ((&gk, &dgk), (&qk, &vk)) in g.iter().zip(dg).zip(qm.iter().zip(vm)) {
+                delta += gk * qk;
+                delta_dot += gk * vk + dgk * qk;
             }
         }
         let (force, lost) = contact_force(k, m.c, delta, delta_dot, self.backlash);
@@ -1105,22 +1114,22 @@ pub fn assemble(
         slowest_decay: f64::INFINITY,
         start: StartPlan::default(),
         ring,
-        lin_ptr: Vec::new(),
-        lin_cols: Vec::new(),
-        lin_k: Vec::new(),
-        lin_c: Vec::new(),
+        lin_diag: Vec::with_capacity(n),
+        lin_rows: Vec::new(),
+        lin_off: Vec::new(),
     };
-    d.lin_ptr.push(0);
     for i in 0..n {
-        for j in 0..n {
+        d.lin_diag.push((d.k_lin[i * n + i], d.c_lin[i * n + i]));
+        let first = d.lin_off.len();
+        for j in (0..n).filter(|&j| j != i) {
             let (kv, cv) = (d.k_lin[i * n + j], d.c_lin[i * n + j]);
             if kv != 0.0 || cv != 0.0 {
-                d.lin_cols.push(j);
-                d.lin_k.push(kv);
-                d.lin_c.push(cv);
+                d.lin_off.push((j, kv, cv));
             }
         }
-        d.lin_ptr.push(d.lin_cols.len());
+        if d.lin_off.len() > first {
+            d.lin_rows.push((i, first, d.lin_off.len()));
+        }
     }
     // Modal data at mean stiffness (gradients at t = 0): highest frequency (step size) and
     // slowest decay (transient length), with modal damping ζ_k ω_k = φ_kᵀ C φ_k / 2.

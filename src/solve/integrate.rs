@@ -329,30 +329,33 @@ impl Rk4 {
     pub fn finish(&mut self, d: &Dynamics) {
         let n = d.n;
         let h = self.h;
-        let (q, v, a1) = (&mut self.q, &mut self.v, &self.a);
-        let (qt, vt, v2, v3) = (&mut self.qt, &mut self.vt, &mut self.v2, &mut self.v3);
+        // Every vector resliced to n, so the loops below carry no bounds checks.
+        let (q, v, a1) = (&mut self.q[..n], &mut self.v[..n], &self.a[..n]);
+        let (qt, vt) = (&mut self.qt[..n], &mut self.vt[..n]);
+        let (v2, v3) = (&mut self.v2[..n], &mut self.v3[..n]);
+        let (a2, a3, a4) = (&mut self.a2[..n], &mut self.a3[..n], &mut self.a4[..n]);
         for i in 0..n {
             qt[i] = q[i] + 0.5 * h * v[i];
             vt[i] = v[i] + 0.5 * h * a1[i];
         }
         v2.copy_from_slice(vt);
         d.eval_time_grid(&mut self.grid, 2 * self.step + 1, &mut self.t_mid);
-        d.accel_with(&self.t_mid, qt, vt, &mut self.a2, &mut self.scratch);
+        d.accel_with(&self.t_mid, qt, vt, a2, &mut self.scratch);
         for i in 0..n {
             qt[i] = q[i] + 0.5 * h * v2[i];
-            vt[i] = v[i] + 0.5 * h * self.a2[i];
+            vt[i] = v[i] + 0.5 * h * a2[i];
         }
         v3.copy_from_slice(vt);
-        d.accel_with(&self.t_mid, qt, vt, &mut self.a3, &mut self.scratch);
+        d.accel_with(&self.t_mid, qt, vt, a3, &mut self.scratch);
         for i in 0..n {
             qt[i] = q[i] + h * v3[i];
-            vt[i] = v[i] + h * self.a3[i];
+            vt[i] = v[i] + h * a3[i];
         }
         d.eval_time_grid(&mut self.grid, 2 * self.step + 2, &mut self.t_end);
-        d.accel_with(&self.t_end, qt, vt, &mut self.a4, &mut self.scratch);
+        d.accel_with(&self.t_end, qt, vt, a4, &mut self.scratch);
         for i in 0..n {
             q[i] += h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + vt[i]);
-            v[i] += h / 6.0 * (a1[i] + 2.0 * self.a2[i] + 2.0 * self.a3[i] + self.a4[i]);
+            v[i] += h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i]);
         }
         std::mem::swap(&mut self.t_start, &mut self.t_end);
         self.step += 1;

@@ -5,7 +5,7 @@
 //! round a flexible ring), their steady response on the linear time-invariant (LTI) system at
 //! mean stiffness (modal superposition), the start on that response (the linear periodic steady
 //! state at t = 0) or, where the LTI response loses contact, at the static equilibrium at rest,
-//! the first-order estimate of the free vibration the start leaves in each mode, and the
+//! the Picard estimate of the free vibration the start leaves in each mode, and the
 //! transient length that lets it decay (docs/SOLVER.md, "Start and transient").
 
 use std::f64::consts::PI;
@@ -188,9 +188,11 @@ fn frequency_bins<T>(mut items: Vec<(f64, T)>) -> Vec<(f64, Vec<T>)> {
 /// start on that response left the slowest ring mode half as excited as a start at rest,
 /// against 1/80 with the rotating mean state).
 ///
-/// **Residual, first order.** The true steady state differs from q₁ by what the LTI model
-/// leaves out; to first order (one Picard step of the periodic problem) that difference is the
-/// steady response to the residual forces of q₁ in the full equations:
+/// **Residual, Picard steps.** The true steady state differs from q₁ by what the LTI model
+/// leaves out. One Picard step of the periodic problem ([`Picard::step`]) gives the steady
+/// response c₁ of the diagonal modal model to the residual forces of q₁ in the full
+/// equations; the next step gives c₂ from c₁'s residual, and so on ([`PICARD_STEPS`] in all).
+/// The residual forces of a response are:
 /// * the parametric term −(k_j(t) − k̄_j)(δ_j(t) − δ̄_j) g_j: each stiffness line K_h (harmonic
 ///   h ≤ [`TRANSIENT_STIFFNESS_HARMONICS`]) times each deflection line D̂(ω) gives lines at
 ///   hω_m ± ω of amplitude −½ K_h D̂ and −½ K_h D̂* (Re(A e^{iat}) Re(B e^{ibt}) =
@@ -203,19 +205,21 @@ fn frequency_bins<T>(mut items: Vec<(f64, T)>) -> Vec<(f64, Vec<T>)> {
 ///
 /// **Start.** When the LTI response stays in contact on every mesh (δ̄_j − Σ_ω |D̂_j(ω)| > 0,
 /// D̂_j the deflection lines of mesh j including the errors): q₁(0) plus the rotating mean
-/// state's velocity plus the first two corrections at t = 0. Otherwise the static equilibrium
-/// at rest ([`Dynamics::static_equilibrium`]).
+/// state's velocity plus, per mode, the corrections c₁, c₂, … at t = 0 while they contract
+/// (|c_k| ≤ [`PICARD_CONTRACTION`] |c_{k−1}|). Otherwise the static equilibrium at rest
+/// ([`Dynamics::static_equilibrium`]).
 ///
 /// **What the start leaves.** Mode k's free vibration has amplitude
 /// A_k = √(Δη_k² + ((Δη̇_k + σ_k Δη_k)/ω_k)²), (Δη_k, Δη̇_k) the start's offset from the
 /// steady state at t = 0, and decays as e^{−σ_k t}. For the periodic start the offset is taken
-/// as the size of the first-order corrections (those the start contains bound what they
-/// leave, which is second order), for the start at rest as its offset from q₁ plus the
-/// corrections. Its initial size in a channel is A_k times the mode's weight there:
+/// as the size of the last correction it contains, or of the first one it refused if that is
+/// larger (the terms after the last one taken sum to less for a series contracting by ½), for
+/// the start at rest as its offset from q₁ plus the corrections taken. Its initial size in a channel is A_k times the mode's weight there:
 /// ω_k² |g_j·φ_k| for the relative acceleration of mesh j, |g_j·φ_k| for its deflection, the
 /// probe's radial displacement of φ_k for the rim. Rigid-body modes are skipped (as for the
 /// slowest decay). Not in the estimate: contact loss (the start falls back to rest then), the
-/// time variation of the ring gradients in the coupling stiffness, terms of second order.
+/// time variation of the ring gradients in the coupling stiffness, the Picard terms
+/// beyond the last one computed.
 pub fn start_plan(
     d: &Dynamics,
     k_mean: &[f64],
