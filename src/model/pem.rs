@@ -215,8 +215,10 @@ impl Tooth {
         }
     }
 
-    /// Compliances at contact radius `rc` for Young's modulus `e`, Poisson `nu`, width `b`.
-    fn compliance(&self, rc: f64, e: f64, nu: f64, b: f64, foundation: bool) -> ToothCompliance {
+    /// The contact point at radius `rc` on the involute: its coordinates (x_c, y_c) in the
+    /// tooth frame (y along the centreline), the load angle β and the load direction
+    /// (dx, dy).
+    fn contact(&self, rc: f64) -> (f64, f64, f64, f64, f64) {
         let (psi_c, _) = self.psi(rc);
         let alpha_c = self.alpha_at(rc);
         let (xc, yc) = (rc * psi_c.sin(), rc * psi_c.cos());
@@ -227,32 +229,69 @@ impl Tooth {
             let beta = alpha_c - psi_c;
             (beta, -beta.cos(), -beta.sin())
         };
+        (xc, yc, beta, dx, dy)
+    }
+
+    /// The profile integrands at radius r, per unit face width and modulus: the section
+    /// moments (y − y₀)^k (dy/dr) / I, k = 0, 1, 2 (I = 2h³/3), and (dy/dr) / A (A = 2h), with
+    /// h(r) = r sin ψ(r) the half thickness and y(r) = r cos ψ(r) (Yang & Lin 1987; Tian 2004).
+    fn moments(&self, r: f64, y0: f64) -> [f64; 4] {
+        let (psi, dpsi) = self.psi(r);
+        let (sn, cs) = psi.sin_cos();
+        let h = r * sn;
+        let y = r * cs - y0;
+        let dydr = (cs - r * sn * dpsi).abs();
+        let bend = dydr / (2.0 / 3.0 * h.powi(3));
+        [bend, y * bend, y * y * bend, dydr / (2.0 * h)]
+    }
+
+    /// The compliances from the integrals [M₀, M₁, M₂, S] of [`Tooth::moments`] between the
+    /// root and the contact radius: the moment arm of the load is
+    /// m(y) = x_c dy − (y_c − y) dx = A + (y − y₀) dx with A = x_c dy − (y_c − y₀) dx, so
+    /// ∫ m² dy/(E I) = (A² M₀ + 2A dx M₁ + dx² M₂)/(E b).
+    #[allow(clippy::too_many_arguments)]
+    fn compliance_from(
+        &self,
+        mo: [f64; 4],
+        y0: f64,
+        contact: (f64, f64, f64, f64, f64),
+        e: f64,
+        nu: f64,
+        b: f64,
+        foundation: bool,
+    ) -> ToothCompliance {
+        let (xc, yc, beta, dx, dy) = contact;
         let g = e / (2.0 * (1.0 + nu));
+        let a = xc * dy - (yc - y0) * dx;
+        ToothCompliance {
+            bending: (a * a * mo[0] + 2.0 * a * dx * mo[1] + dx * dx * mo[2]) / (e * b),
+            shear: 1.2 * dx * dx * mo[3] / (g * b),
+            axial: dy * dy * mo[3] / (e * b),
+            foundation: if foundation {
+                self.foundation(xc, yc, beta, e, b)
+            } else {
+                0.0
+            },
+        }
+    }
+
+    /// Compliances at contact radius `rc` for Young's modulus `e`, Poisson `nu`, width `b`
+    /// (the profile integrals from the root to `rc` by composite Gauss–Legendre, 24 panels
+    /// per side of the base circle).
+    fn compliance(&self, rc: f64, e: f64, nu: f64, b: f64, foundation: bool) -> ToothCompliance {
         let (lo, hi) = if self.internal {
             (rc, self.root)
         } else {
             (self.root, rc)
         };
-        let integrand = |r: f64| -> [f64; 3] {
-            let (psi, dpsi) = self.psi(r);
-            let h = r * psi.sin();
-            let y = r * psi.cos();
-            let dydr = (psi.cos() - r * psi.sin() * dpsi).abs();
-            let area = 2.0 * h * b;
-            let inertia = 2.0 / 3.0 * h.powi(3) * b;
-            let m = xc * dy - (yc - y) * dx;
-            [
-                m * m / (e * inertia) * dydr,
-                1.2 * dx * dx / (g * area) * dydr,
-                dy * dy / (e * area) * dydr,
-            ]
-        };
+        let y0 = self.root;
+        let integrand = |r: f64| self.moments(r, y0);
         // Split at the base circle, where the profile changes from radial line to involute.
-        let mut acc = [0.0; 3];
+        let mut acc = [0.0; 4];
         let mut add = |a: f64, c: f64| {
             if c > a {
                 let v = gauss_legendre(&integrand, a, c, 24);
-                for k in 0..3 {
+                for k in 0..4 {
                     acc[k] += v[k];
                 }
             }
@@ -263,17 +302,7 @@ impl Tooth {
         } else {
             add(lo, hi);
         }
-        let found = if foundation {
-            self.foundation(xc, yc, beta, e, b)
-        } else {
-            0.0
-        };
-        ToothCompliance {
-            bending: acc[0],
-            shear: acc[1],
-            axial: acc[2],
-            foundation: found,
-        }
+        self.compliance_from(acc, y0, self.contact(rc), e, nu, b, foundation)
     }
 
     /// Sainsot et al. (2004) eq. (8) fillet-foundation compliance.
@@ -323,7 +352,7 @@ impl Tooth {
 }
 
 /// Composite 5-point Gauss–Legendre quadrature of a 3-vector integrand over [a, c].
-fn gauss_legendre(f: &impl Fn(f64) -> [f64; 3], a: f64, c: f64, panels: usize) -> [f64; 3] {
+fn gauss_legendre(f: &impl Fn(f64) -> [f64; 4], a: f64, c: f64, panels: usize) -> [f64; 4] {
     // Abramowitz & Stegun Table 25.4, n = 5.
     const X: [f64; 5] = [
         0.0,
@@ -340,17 +369,96 @@ fn gauss_legendre(f: &impl Fn(f64) -> [f64; 3], a: f64, c: f64, panels: usize) -
         0.236_926_885_056_189_1,
     ];
     let hw = (c - a) / panels as f64;
-    let mut s = [0.0; 3];
+    let mut s = [0.0; 4];
     for p in 0..panels {
         let mid = a + (p as f64 + 0.5) * hw;
         for k in 0..5 {
             let v = f(mid + 0.5 * hw * X[k]);
-            for j in 0..3 {
+            for j in 0..4 {
                 s[j] += 0.5 * hw * W[k] * v[j];
             }
         }
     }
     s
+}
+
+/// Panels per side of the base circle in [`ToothTable`].
+const TABLE_PANELS: usize = 48;
+
+/// The profile integrals of one tooth tabulated once for a whole mesh cycle: cumulative
+/// composite Gauss–Legendre sums of [`Tooth::moments`] over fixed panels from the inner to the
+/// outer of root and tip (the base circle a panel boundary), so a contact radius costs one
+/// partial panel instead of the whole root-to-contact quadrature of [`Tooth::compliance`]
+/// (same integrand; panels half as wide, so at least as accurate).
+#[derive(Debug, Clone)]
+struct ToothTable {
+    tooth: Tooth,
+    /// Panel boundaries, ascending.
+    nodes: Vec<f64>,
+    /// ∫ from `nodes[0]` to each node.
+    prefix: Vec<[f64; 4]>,
+}
+
+impl ToothTable {
+    fn new(tooth: Tooth, tip: f64) -> Self {
+        let (lo, hi) = (tooth.root.min(tip), tooth.root.max(tip));
+        let mut ends = vec![lo];
+        if tooth.base > lo && tooth.base < hi {
+            ends.push(tooth.base);
+        }
+        ends.push(hi);
+        let mut nodes = vec![lo];
+        for w in ends.windows(2) {
+            for p in 1..=TABLE_PANELS {
+                nodes.push(w[0] + (w[1] - w[0]) * p as f64 / TABLE_PANELS as f64);
+            }
+        }
+        let y0 = tooth.root;
+        let mut prefix = vec![[0.0; 4]];
+        for w in nodes.windows(2) {
+            let v = gauss_legendre(&|r| tooth.moments(r, y0), w[0], w[1], 1);
+            let last = prefix[prefix.len() - 1];
+            prefix.push(std::array::from_fn(|k| last[k] + v[k]));
+        }
+        Self {
+            tooth,
+            nodes,
+            prefix,
+        }
+    }
+
+    /// ∫ from `nodes[0]` to r (r within the table).
+    fn cumulative(&self, r: f64) -> [f64; 4] {
+        let i = self
+            .nodes
+            .partition_point(|&x| x <= r)
+            .clamp(1, self.nodes.len() - 1)
+            - 1;
+        let base = self.prefix[i];
+        if r == self.nodes[i] {
+            return base;
+        }
+        let y0 = self.tooth.root;
+        let v = gauss_legendre(&|x| self.tooth.moments(x, y0), self.nodes[i], r, 1);
+        std::array::from_fn(|k| base[k] + v[k])
+    }
+
+    /// [`Tooth::compliance`] from the table (directly where `rc` lies outside it).
+    fn compliance(&self, rc: f64, e: f64, nu: f64, b: f64, foundation: bool) -> ToothCompliance {
+        let t = &self.tooth;
+        let (first, last) = (self.nodes[0], self.nodes[self.nodes.len() - 1]);
+        if !(first..=last).contains(&rc) {
+            return t.compliance(rc, e, nu, b, foundation);
+        }
+        let (f_rc, f_root) = (self.cumulative(rc), self.cumulative(t.root));
+        // External: root to r_c; internal: r_c to root.
+        let mo = if t.internal {
+            std::array::from_fn(|k| f_root[k] - f_rc[k])
+        } else {
+            std::array::from_fn(|k| f_rc[k] - f_root[k])
+        };
+        t.compliance_from(mo, t.root, t.contact(rc), e, nu, b, foundation)
+    }
 }
 
 /// Line-of-action layout of a pair: contact radii of both teeth at a position s.
@@ -418,11 +526,18 @@ impl Loa {
 }
 
 /// Stiffness of one tooth pair in contact at line-of-action position `s` (N/m).
-fn pair_stiffness(p: &PemPair, loa: &Loa, t1: &Tooth, t2: &Tooth, kh: f64, s: f64) -> f64 {
+fn pair_stiffness(
+    p: &PemPair,
+    loa: &Loa,
+    t1: &ToothTable,
+    t2: &ToothTable,
+    kh: f64,
+    s: f64,
+) -> f64 {
     let (r1, r2) = loa.radii(s);
     let (e, nu, b) = (p.youngs_modulus, p.poisson_ratio, p.face_width);
     let c1 = t1.compliance(r1, e, nu, b, true);
-    let ring_found = !t2.internal || p.ring_foundation == RingFoundation::Sainsot;
+    let ring_found = !t2.tooth.internal || p.ring_foundation == RingFoundation::Sainsot;
     let c2 = t2.compliance(r2, e, nu, b, ring_found);
     1.0 / (1.0 / kh + c1.total() + c2.total())
 }
@@ -475,8 +590,11 @@ pub fn clear_pem_cache() {
 /// memo): gear 2 internal when `internal`, `samples` uniform samples.
 pub fn pem_cycle_uncached(p: &PemPair, internal: bool, samples: usize) -> MeshCycle {
     let n = samples.max(4);
-    let t1 = Tooth::new(&p.gear1, p.pressure_angle, false);
-    let t2 = Tooth::new(&p.gear2, p.pressure_angle, internal);
+    let t1 = ToothTable::new(Tooth::new(&p.gear1, p.pressure_angle, false), p.gear1.tip);
+    let t2 = ToothTable::new(
+        Tooth::new(&p.gear2, p.pressure_angle, internal),
+        p.gear2.tip,
+    );
     let loa = Loa::new(p, internal);
     let kh = hertz_stiffness(p.youngs_modulus, p.poisson_ratio, p.face_width);
     let eps = loa.contact_ratio();
@@ -586,6 +704,42 @@ mod tests {
     use crate::model::stiffness::{IsoInput, iso_mean_for_system, iso6336_method_b};
 
     const N: usize = 2000;
+
+    /// The tabulated profile integrals give the compliances of the direct quadrature, over
+    /// the whole active profile of the paper set's sun, planet and ring teeth, to 1e-10
+    /// (measured: ≈ 1e-13; the panels are finer, so the two agree to the quadrature's
+    /// accuracy).
+    #[test]
+    fn tooth_table_equals_the_direct_quadrature() {
+        let sys = samples::paper_l_ring(3);
+        for (kind, internal) in [(MeshKind::SunPlanet, false), (MeshKind::RingPlanet, true)] {
+            let p = pem_pair_for_system(&sys, kind).unwrap();
+            for (g, int) in [(&p.gear1, false), (&p.gear2, internal)] {
+                let t = Tooth::new(g, p.pressure_angle, int);
+                let table = ToothTable::new(t, g.tip);
+                let (e, nu, b) = (p.youngs_modulus, p.poisson_ratio, p.face_width);
+                let (lo, hi) = (g.base.max(g.root.min(g.tip)), g.root.max(g.tip));
+                for i in 0..=200 {
+                    let rc = lo + (hi - lo) * i as f64 / 200.0;
+                    let (a, d) = (
+                        table.compliance(rc, e, nu, b, true),
+                        t.compliance(rc, e, nu, b, true),
+                    );
+                    for (x, y) in [
+                        (a.bending, d.bending),
+                        (a.shear, d.shear),
+                        (a.axial, d.axial),
+                        (a.total(), d.total()),
+                    ] {
+                        assert!(
+                            (x - y).abs() <= 1e-10 * y.abs(),
+                            "{kind:?} r = {rc}: {x} vs {y}"
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     /// The ross regression pair of benchmarks.md §4.2: m = 2 mm, z = 62/62, b = 20 mm, bore
     /// 35 mm (hub bore radius 17.5 mm), α = 20°, E = 206 GPa, ν = 0.3, addendum 1.0 m,
