@@ -203,8 +203,9 @@ fn frequency_bins<T>(mut items: Vec<(f64, T)>) -> Vec<(f64, Vec<T>)> {
 ///   out, φ_k F̂ (1/(ω_k² − ω² + 2iσ_k ω) − 1/ω_k²) per moving-load line (an estimate only:
 ///   on the frozen-gradient modes, see above).
 ///
-/// **Start.** When the LTI response stays in contact on every mesh (δ̄_j − Σ_ω |D̂_j(ω)| > 0,
-/// D̂_j the deflection lines of mesh j including the errors): q₁(0) plus the rotating mean
+/// **Start.** When the linear steady state stays in contact on every mesh (δ̄_j plus the lower
+/// bound of [`lowest_deflection`] on the deflection lines of q₁, including the errors, and of
+/// the corrections > 0; first tried with −Σ_ω |D̂_j(ω)|): q₁(0) plus the rotating mean
 /// state's velocity plus, per mode, the corrections c₁, c₂, … at t = 0 while they contract
 /// (|c_k| ≤ [`PICARD_CONTRACTION`] |c_{k−1}|). Otherwise the static equilibrium at rest
 /// ([`Dynamics::static_equilibrium`]).
@@ -460,14 +461,9 @@ pub fn start_plan(
             dhat[j][b].1 += e.1;
         }
     }
-    let in_contact = (0..meshes).all(|j| {
-        let swing: f64 = dhat[j].iter().map(|z| z.0.hypot(z.1)).sum();
-        dbar[j] - swing > 0.0
-    });
-
-    // The residual of q₁ in the full equations and its response, twice (two Picard steps of
-    // the periodic problem): c₁ from q₁'s lines (deflections including the errors), c₂ from
-    // c₁'s.
+    // The residual of q₁ in the full equations and its response, [`PICARD_STEPS`] times
+    // (Picard steps of the periodic problem): c₁ from q₁'s lines (deflections including the
+    // errors), c₂ from c₁'s, and so on.
     // Φᵀ C Φ without its diagonal (the coupling the diagonal modal model leaves out),
     // c_off[k nm + m] = φ_kᵀ C φ_m.
     let mut c_off = vec![0.0; nm * nm];
@@ -503,15 +499,26 @@ pub fn start_plan(
     let mut w_in: Vec<f64> = bins.iter().map(|(w, _)| *w).collect();
     let (mut x_in, mut d_in) = (x.clone(), dhat.clone());
     let mut corr: Vec<Vec<(f64, f64)>> = Vec::with_capacity(PICARD_STEPS);
-    for step in 0..PICARD_STEPS {
+    // Per mesh, the deflection lines of q₁ and of every correction.
+    let mut defl: Vec<Vec<(f64, C)>> = (0..meshes)
+        .map(|j| w_in.iter().copied().zip(dhat[j].iter().copied()).collect())
+        .collect();
+    for _ in 0..PICARD_STEPS {
         let (w_out, x_out) = pic.step(&w_in, &x_in, &d_in);
         corr.push(at_zero(&w_out, &x_out, nm));
-        if step + 1 < PICARD_STEPS {
-            d_in = pic.deflections(&x_out);
-            (w_in, x_in) = (w_out, x_out);
+        d_in = pic.deflections(&x_out);
+        for (lines, dj) in defl.iter_mut().zip(&d_in) {
+            lines.extend(w_out.iter().copied().zip(dj.iter().copied()));
         }
+        (w_in, x_in) = (w_out, x_out);
     }
-
+    // The linear steady state (q₁ and the corrections) stays in contact on every mesh: the
+    // amplitudes of its deflection lines summed stay below the mean deflection, or else the
+    // sharper bound of [`lowest_deflection`] does.
+    let in_contact = defl.iter().enumerate().all(|(j, lines)| {
+        let swing: f64 = lines.iter().map(|(_, z)| z.0.hypot(z.1)).sum();
+        dbar[j] - swing > 0.0 || dbar[j] + lowest_deflection(lines, wm) > 0.0
+    });
     // The inertia and damping the quasi-static rotating state leaves out (an estimate only:
     // the frozen-gradient modes misplace the rotating load, so it is not put into the start):
     // x_dyn − x_static = φ_k F̂ (1/(ω_k² − ω² + 2iσ_k ω) − 1/ω_k²) per ring line.
@@ -621,6 +628,46 @@ pub fn start_plan(
             scale,
         }
     })
+}
+
+/// Points per mesh cycle at which [`lowest_deflection`] samples the mesh-periodic lines (an
+/// inverse real FFT; harmonics up to half of it are sampled exactly).
+const CONTACT_SAMPLES: usize = 512;
+
+/// A lower bound on δ(t) − δ̄ = Σ_b Re(D̂_b e^{iω_b t}) over all t, for one mesh's deflection
+/// `lines` (ω_b, D̂_b): the lines at mesh harmonics hω_m (summed per h) form a mesh-periodic
+/// signal P(τ), sampled at [`CONTACT_SAMPLES`] phases, whose minimum lies at most
+/// max|P′| Δτ/2 ≤ π Σ_h h|D̂_h| / [`CONTACT_SAMPLES`] below the smallest sample; a line at
+/// zero frequency adds Re D̂; every other line (body-rotation sinusoids and their side bands,
+/// not commensurate with the mesh cycle) is bounded by its amplitude. Much sharper than
+/// −Σ_b |D̂_b|, which puts every line at its trough at once.
+fn lowest_deflection(lines: &[(f64, C)], wm: f64) -> f64 {
+    let m = CONTACT_SAMPLES;
+    let mut harm = vec![realfft::num_complex::Complex::new(0.0, 0.0); m / 2 + 1];
+    let (mut constant, mut other) = (0.0, 0.0);
+    for &(w, z) in lines {
+        let h = (w / wm).round();
+        if w.abs() <= 1e-9 * wm {
+            constant += z.0;
+        } else if h >= 1.0 && h < (m / 2) as f64 && (w - h * wm).abs() <= 1e-9 * w {
+            // x_n = Σ_k X_k e^{2πikn/m} over the Hermitian spectrum: X_h = D̂_h / 2.
+            harm[h as usize] += realfft::num_complex::Complex::new(0.5 * z.0, 0.5 * z.1);
+        } else {
+            other += z.0.hypot(z.1);
+        }
+    }
+    let margin: f64 = harm
+        .iter()
+        .enumerate()
+        .map(|(h, x)| PI * h as f64 * 2.0 * x.norm() / m as f64)
+        .sum();
+    let mut samples = vec![0.0; m];
+    let ifft = realfft::RealFftPlanner::<f64>::new().plan_fft_inverse(m);
+    let lowest = match ifft.process(&mut harm, &mut samples) {
+        Ok(()) => samples.iter().copied().fold(f64::INFINITY, f64::min),
+        Err(_) => f64::NEG_INFINITY,
+    };
+    constant + lowest - margin - other
 }
 
 /// Picard steps of the periodic problem computed for the start ([`start_plan`]).
@@ -909,6 +956,76 @@ mod tests {
             "dynamic_factor_ring",
             "load_sharing_sun_max",
             "load_sharing_ring_max",
+        ] {
+            let (a, b) = (short.f64(key), long.f64(key));
+            assert!((a - b).abs() <= 1e-4 * b.abs(), "{key}: {a} vs {b}");
+        }
+    }
+
+    /// The contact bound: one harmonic of amplitude A reaches −A; lines in phase opposition
+    /// are not all at their trough at once; the bound never lies above the true minimum
+    /// (brute force on 20 000 phases) and is within 1 % of its swing below it; an
+    /// incommensurate line counts with its full amplitude.
+    #[test]
+    fn lowest_deflection_bounds_the_trough() {
+        let wm = 2.0 * PI * 700.0;
+        let lines = [(wm, (1e-5, 0.0))];
+        let low = lowest_deflection(&lines, wm);
+        assert!(low <= -1e-5 && low > -1.01e-5, "{low}");
+        let lines = [
+            (wm, (1e-5, 2e-6)),
+            (2.0 * wm, (-4e-6, 3e-6)),
+            (3.0 * wm, (1e-6, -2.5e-6)),
+            (0.0, (2e-7, 5.0)),
+        ];
+        let brute = (0..20_000)
+            .map(|i| {
+                let t = i as f64 / 20_000.0 / 700.0;
+                lines
+                    .iter()
+                    .map(|&(w, z)| z.0 * (w * t).cos() - z.1 * (w * t).sin())
+                    .sum::<f64>()
+            })
+            .fold(f64::INFINITY, f64::min);
+        let sum_amp: f64 = lines[..3].iter().map(|(_, z)| z.0.hypot(z.1)).sum();
+        let low = lowest_deflection(&lines, wm);
+        assert!(
+            low <= brute && low >= brute - 0.01 * sum_amp,
+            "{low} vs {brute}"
+        );
+        assert!(low > 2e-7 - sum_amp, "{low} vs {}", -sum_amp);
+        let mut with_other = lines.to_vec();
+        with_other.push((0.37 * wm, (3e-6, 4e-6)));
+        let low2 = lowest_deflection(&with_other, wm);
+        assert!((low2 - (low - 5e-6)).abs() < 1e-15, "{low2}");
+    }
+
+    /// The paper set with five planets at 1900 rpm (flexible ring): the summed line amplitudes
+    /// exceed the mean deflection, yet the response stays in contact, so the start is
+    /// periodic, and its short transient gives the metrics of a long one.
+    #[test]
+    fn periodic_start_where_only_the_sharp_contact_bound_clears() {
+        let base = [
+            ("ring.model", "\"modal\""),
+            ("planets.count", "5"),
+            ("operating.sun_speed_rpm", "1900"),
+        ];
+        let d = dynamics(&paper(&base));
+        assert!(d.start.periodic);
+        let run = |decay: &str| {
+            let mut sets = base.to_vec();
+            sets.push(("solver.transient_decay", decay));
+            simulate(&paper(&sets), &OutputOptions::default()).unwrap()
+        };
+        let (short, long) = (run("1e-3"), run("1e-9"));
+        assert!(short.f64("transient_duration") < 0.15);
+        assert_eq!(short.f64("contact_loss_sun"), 0.0);
+        for key in [
+            "rms_rel_acc_sun_max",
+            "rms_rel_acc_ring_max",
+            "dynamic_factor_sun",
+            "dynamic_factor_ring",
+            "load_sharing_sun_max",
         ] {
             let (a, b) = (short.f64(key), long.f64(key));
             assert!((a - b).abs() <= 1e-4 * b.abs(), "{key}: {a} vs {b}");
