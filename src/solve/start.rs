@@ -203,9 +203,9 @@ fn frequency_bins<T>(mut items: Vec<(f64, T)>) -> Vec<(f64, Vec<T>)> {
 ///   out, φ_k F̂ (1/(ω_k² − ω² + 2iσ_k ω) − 1/ω_k²) per moving-load line (an estimate only:
 ///   on the frozen-gradient modes, see above).
 ///
-/// **Start.** When the linear steady state stays in contact on every mesh (δ̄_j plus the lower
-/// bound of [`lowest_deflection`] on the deflection lines of q₁, including the errors, and of
-/// the corrections > 0; first tried with −Σ_ω |D̂_j(ω)|): q₁(0) plus the rotating mean
+/// **Start.** When the linear response stays in contact on every mesh (δ̄_j − Σ_ω |D̂_j(ω)| > 0,
+/// D̂_j the deflection lines of q₁ including the errors, or else δ̄_j plus the lower bound of
+/// [`lowest_deflection`] on the lines of q₁ and the corrections > 0): q₁(0) plus the rotating mean
 /// state's velocity plus, per mode, the corrections c₁, c₂, … at t = 0 while they contract
 /// (|c_k| ≤ [`PICARD_CONTRACTION`] |c_{k−1}|). Otherwise the static equilibrium at rest
 /// ([`Dynamics::static_equilibrium`]).
@@ -512,11 +512,14 @@ pub fn start_plan(
         }
         (w_in, x_in) = (w_out, x_out);
     }
-    // The linear steady state (q₁ and the corrections) stays in contact on every mesh: the
-    // amplitudes of its deflection lines summed stay below the mean deflection, or else the
-    // sharper bound of [`lowest_deflection`] does.
+    // The linear response stays in contact on every mesh: q₁'s deflection-line amplitudes
+    // summed stay below the mean deflection (the test of session 3, whose accuracy table is
+    // in docs/PERFORMANCE.md), or else the sharp bound of [`lowest_deflection`] on the lines
+    // of q₁ and the corrections does. (The sharp bound alone, with the corrections' side
+    // bands of the body-rotation sinusoids at their full amplitude, sent runs at 4000 rpm
+    // with a sun eccentricity to rest that start well periodically.)
     let in_contact = defl.iter().enumerate().all(|(j, lines)| {
-        let swing: f64 = lines.iter().map(|(_, z)| z.0.hypot(z.1)).sum();
+        let swing: f64 = dhat[j].iter().map(|z| z.0.hypot(z.1)).sum();
         dbar[j] - swing > 0.0 || dbar[j] + lowest_deflection(lines, wm) > 0.0
     });
     // The inertia and damping the quasi-static rotating state leaves out (an estimate only:
