@@ -873,7 +873,7 @@ mod tests {
     use super::*;
     use crate::model::samples;
     use crate::model::system::System;
-    use crate::post::record::OutputOptions;
+    use crate::post::record::{OutputOptions, RunOutput};
     use crate::post::run::simulate;
 
     fn paper(sets: &[(&str, &str)]) -> System {
@@ -944,25 +944,37 @@ mod tests {
         ];
         let d = dynamics(&paper(&base));
         assert!(d.start.periodic && d.start.picard_steps >= 2);
+        let (short, long) = short_matches_long(&base);
+        assert!(short.f64("transient_duration") < 0.1);
+        assert!(long.f64("transient_duration") > 1.0);
+        let (a, b) = (
+            short.f64("load_sharing_ring_max"),
+            long.f64("load_sharing_ring_max"),
+        );
+        assert!((a - b).abs() <= 1e-4 * b, "{a} vs {b}");
+    }
+
+    /// Runs `base` at the default transient decay and at 1e-9 (a long transient, where the
+    /// start no longer matters) and checks that the RMS, dynamic-factor and load-sharing
+    /// metrics agree to 1e-4; returns (default, long).
+    fn short_matches_long(base: &[(&str, &str)]) -> (RunOutput, RunOutput) {
         let run = |decay: &str| {
             let mut sets = base.to_vec();
             sets.push(("solver.transient_decay", decay));
             simulate(&paper(&sets), &OutputOptions::default()).unwrap()
         };
         let (short, long) = (run("1e-3"), run("1e-9"));
-        assert!(short.f64("transient_duration") < 0.1);
-        assert!(long.f64("transient_duration") > 1.0);
         for key in [
             "rms_rel_acc_sun_max",
             "rms_rel_acc_ring_max",
             "dynamic_factor_sun",
             "dynamic_factor_ring",
             "load_sharing_sun_max",
-            "load_sharing_ring_max",
         ] {
             let (a, b) = (short.f64(key), long.f64(key));
             assert!((a - b).abs() <= 1e-4 * b.abs(), "{key}: {a} vs {b}");
         }
+        (short, long)
     }
 
     /// The contact bound: one harmonic of amplitude A reaches −A; lines in phase opposition
@@ -1015,24 +1027,9 @@ mod tests {
         ];
         let d = dynamics(&paper(&base));
         assert!(d.start.periodic);
-        let run = |decay: &str| {
-            let mut sets = base.to_vec();
-            sets.push(("solver.transient_decay", decay));
-            simulate(&paper(&sets), &OutputOptions::default()).unwrap()
-        };
-        let (short, long) = (run("1e-3"), run("1e-9"));
+        let (short, _) = short_matches_long(&base);
         assert!(short.f64("transient_duration") < 0.15);
         assert_eq!(short.f64("contact_loss_sun"), 0.0);
-        for key in [
-            "rms_rel_acc_sun_max",
-            "rms_rel_acc_ring_max",
-            "dynamic_factor_sun",
-            "dynamic_factor_ring",
-            "load_sharing_sun_max",
-        ] {
-            let (a, b) = (short.f64(key), long.f64(key));
-            assert!((a - b).abs() <= 1e-4 * b.abs(), "{key}: {a} vs {b}");
-        }
     }
 
     /// At 7000 rpm the linear response loses contact: the start falls back to the static
