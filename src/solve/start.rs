@@ -418,52 +418,7 @@ pub fn start_plan(
                 .collect()
         })
         .collect();
-    let den = |mi: usize, w: f64| (lambdas[modes[mi]] - w * w, 2.0 * sigma[modes[mi]] * w);
     let nm = modes.len();
-
-    // LTI response per frequency bin: modal x_k(ω), physical Q̂(ω).
-    let bins = frequency_bins(lines);
-    let mut x = vec![vec![(0.0, 0.0); nm]; bins.len()];
-    let mut qhat = vec![vec![(0.0, 0.0); n]; bins.len()];
-    for (b, (w, ls)) in bins.iter().enumerate() {
-        for (mi, &k) in modes.iter().enumerate() {
-            let phi = &shapes[k];
-            let mut p = (0.0, 0.0);
-            for &(j, fh) in ls {
-                let pk = p_mesh[mi][j];
-                p = (p.0 + pk * fh.0, p.1 + pk * fh.1);
-            }
-            let xk = cdiv(p, den(mi, *w));
-            x[b][mi] = xk;
-            for i in 0..n {
-                qhat[b][i].0 += phi[i] * xk.0;
-                qhat[b][i].1 += phi[i] * xk.1;
-            }
-        }
-    }
-    let bin_of = |w: f64| {
-        bins.iter()
-            .position(|(wb, _)| (w - wb).abs() <= 1e-9 * wb.abs().max(1.0))
-    };
-    // Deflection lines D̂_j(ω) (model part plus the errors).
-    let mut dhat = vec![vec![(0.0, 0.0); bins.len()]; meshes];
-    for (j, g) in grads.iter().enumerate() {
-        for b in 0..bins.len() {
-            for &(i, gi) in g {
-                dhat[j][b].0 += gi * qhat[b][i].0;
-                dhat[j][b].1 += gi * qhat[b][i].1;
-            }
-        }
-    }
-    for &(w, (j, e)) in &errors {
-        if let Some(b) = bin_of(w) {
-            dhat[j][b].0 += e.0;
-            dhat[j][b].1 += e.1;
-        }
-    }
-    // The residual of q₁ in the full equations and its response, [`PICARD_STEPS`] times
-    // (Picard steps of the periodic problem): c₁ from q₁'s lines (deflections including the
-    // errors), c₂ from c₁'s, and so on.
     // Φᵀ C Φ without its diagonal (the coupling the diagonal modal model leaves out),
     // c_off[k nm + m] = φ_kᵀ C φ_m.
     let mut c_off = vec![0.0; nm * nm];
@@ -496,6 +451,50 @@ pub fn start_plan(
         sigma: modes.iter().map(|&k| sigma[k]).collect(),
         c_off: &c_off,
     };
+
+    // LTI response per frequency bin: modal x_k(ω), physical Q̂(ω).
+    let bins = frequency_bins(lines);
+    let mut x = vec![vec![(0.0, 0.0); nm]; bins.len()];
+    let mut qhat = vec![vec![(0.0, 0.0); n]; bins.len()];
+    for (b, (w, ls)) in bins.iter().enumerate() {
+        for (mi, &k) in modes.iter().enumerate() {
+            let phi = &shapes[k];
+            let mut p = (0.0, 0.0);
+            for &(j, fh) in ls {
+                let pk = p_mesh[mi][j];
+                p = (p.0 + pk * fh.0, p.1 + pk * fh.1);
+            }
+            let xk = cdiv(p, pic.den(mi, *w));
+            x[b][mi] = xk;
+            for i in 0..n {
+                qhat[b][i].0 += phi[i] * xk.0;
+                qhat[b][i].1 += phi[i] * xk.1;
+            }
+        }
+    }
+    let bin_of = |w: f64| {
+        bins.iter()
+            .position(|(wb, _)| (w - wb).abs() <= 1e-9 * wb.abs().max(1.0))
+    };
+    // Deflection lines D̂_j(ω) (model part plus the errors).
+    let mut dhat = vec![vec![(0.0, 0.0); bins.len()]; meshes];
+    for (j, g) in grads.iter().enumerate() {
+        for b in 0..bins.len() {
+            for &(i, gi) in g {
+                dhat[j][b].0 += gi * qhat[b][i].0;
+                dhat[j][b].1 += gi * qhat[b][i].1;
+            }
+        }
+    }
+    for &(w, (j, e)) in &errors {
+        if let Some(b) = bin_of(w) {
+            dhat[j][b].0 += e.0;
+            dhat[j][b].1 += e.1;
+        }
+    }
+    // The residual of q₁ in the full equations and its response, [`PICARD_STEPS`] times
+    // (Picard steps of the periodic problem): c₁ from q₁'s lines (deflections including the
+    // errors), c₂ from c₁'s, and so on.
     let mut w_in: Vec<f64> = bins.iter().map(|(w, _)| *w).collect();
     let (mut x_in, mut d_in) = (x.clone(), dhat.clone());
     let mut corr: Vec<Vec<(f64, f64)>> = Vec::with_capacity(PICARD_STEPS);
