@@ -271,17 +271,6 @@ impl RingCoupling {
         }
     }
 
-    /// cos φ_k, sin φ_k (φ_k = m_k(θ − θ_o,k)) of every mode from (cos θ, sin θ) into `c`, `s`;
-    /// `cs` is scratch as for [`RingCoupling::gradients_into`].
-    #[inline]
-    pub fn phases_from(&self, c1: f64, s1: f64, c: &mut [f64], s: &mut [f64], cs: &mut [f64]) {
-        let (cm, sm) = cs.split_at_mut(self.max_order + 1);
-        Self::powers(c1, s1, cm, sm);
-        for (k, cf) in self.coef.iter().enumerate() {
-            (c[k], s[k]) = Self::phase(cf, cm, sm);
-        }
-    }
-
     /// cos mθ, sin mθ for m = 0..len by de Moivre's recurrence.
     #[inline]
     fn powers(c1: f64, s1: f64, cm: &mut [f64], sm: &mut [f64]) {
@@ -367,11 +356,20 @@ pub struct TimeGrid {
     /// per half step.
     sin_z: Vec<(f64, f64)>,
     sin_rot: Vec<(f64, f64)>,
-    /// cos φ_kn, sin φ_kn of every ring mode k at every planet n (φ = m(θ_n − θ_o), planets ×
-    /// modes row-major) at the next index, and each mode's rotation e^{i m Ω_c h/2}.
-    ring_c: Vec<f64>,
-    ring_s: Vec<f64>,
-    ring_rot: Vec<(f64, f64)>,
+    /// Ring gradients as G_kn = Re(W_kn z_k), dG_kn/dt = Re(V_kn z_k) with
+    /// z_k = e^{i m_k Ω_c t}, W_kn = (A_k − i B_k) e^{i m_k(ψ_n − θ_o,k)} and V_kn = i m_k Ω_c W_kn
+    /// (the phase φ_kn = m_k(ψ_n + Ω_c t − θ_o,k) split into its constant and turning parts;
+    /// [`RingModeCoef`]): real and imaginary parts of W and V, planets × modes row-major …
+    ring_w_re: Vec<f64>,
+    ring_w_im: Vec<f64>,
+    ring_v_re: Vec<f64>,
+    ring_v_im: Vec<f64>,
+    /// … z_k at the next index (real, imaginary), and its rotation e^{i m_k Ω_c h/2} per half
+    /// step.
+    ring_z_re: Vec<f64>,
+    ring_z_im: Vec<f64>,
+    ring_rot_re: Vec<f64>,
+    ring_rot_im: Vec<f64>,
     /// The index the phasors stand at.
     next: usize,
 }
@@ -388,6 +386,50 @@ fn contact_force(k: f64, c: f64, delta: f64, delta_dot: f64, backlash: Option<f6
     } else {
         (0.0, true)
     }
+}
+
+/// Lanes of [`dot`] and [`ring_dots`].
+const LANES: usize = 4;
+
+/// Σ_k x_k y_k summed in [`LANES`] interleaved partial sums, so that the compiler can use
+/// packed arithmetic (the order of the sum differs from a plain loop by round-off only).
+#[inline(always)]
+pub fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let n = x.len().min(y.len());
+    let (x4, x_r) = x[..n].as_chunks::<LANES>();
+    let (y4, y_r) = y[..n].as_chunks::<LANES>();
+    let mut s = [0.0; LANES];
+    for (x, y) in x4.iter().zip(y4) {
+        for l in 0..LANES {
+            s[l] += x[l] * y[l];
+        }
+    }
+    for (x, y) in x_r.iter().zip(y_r) {
+        s[0] += x * y;
+    }
+    (s[0] + s[1]) + (s[2] + s[3])
+}
+
+/// The ring modes' share of a mesh deflection and its rate, (Σ_k G_k q_k, Σ_k (G_k v_k +
+/// Ġ_k q_k)), in the interleaved partial sums of [`dot`].
+#[inline(always)]
+fn ring_dots(g: &[f64], dg: &[f64], q: &[f64], v: &[f64]) -> (f64, f64) {
+    let n = g.len().min(dg.len()).min(q.len()).min(v.len());
+    let (g4, g_r) = g[..n].as_chunks::<LANES>();
+    let (dg4, dg_r) = dg[..n].as_chunks::<LANES>();
+    let (q4, q_r) = q[..n].as_chunks::<LANES>();
+    let (v4, v_r) = v[..n].as_chunks::<LANES>();
+    // The rate in a pass of its own (a pass that mixes it with the deflection is not packed).
+    let mut s = [0.0; LANES];
+    for ((g, dg), (q, v)) in g4.iter().zip(dg4).zip(q4.iter().zip(v4)) {
+        for l in 0..LANES {
+            s[l] += g[l] * v[l] + dg[l] * q[l];
+        }
+    }
+    for ((g, dg), (q, v)) in g_r.iter().zip(dg_r).zip(q_r.iter().zip(v_r)) {
+        s[0] += g * v + dg * q;
+    }
+    (dot(g, q), (s[0] + s[1]) + (s[2] + s[3]))
 }
 
 /// The assembled dynamic system of one run.
@@ -424,8 +466,10 @@ pub struct Dynamics {
     pub start: StartPlan,
     /// Ring modes and their coupling (`None` for a rigid ring).
     pub ring: Option<RingCoupling>,
-    /// The linear part for the hot path: its diagonal (stiffness, damping) …
-    pub lin_diag: Vec<(f64, f64)>,
+    /// The linear part for the hot path: its diagonal, stiffness …
+    pub lin_diag_k: Vec<f64>,
+    /// … and damping (separate, so that the diagonal pass is packed) …
+    pub lin_diag_c: Vec<f64>,
     /// … and its off-diagonal entries in compressed rows: `(row, first, end)` for each row
     /// with entries, spanning `lin_off[first..end]`.
     pub lin_rows: Vec<(usize, usize, usize)>,
@@ -491,13 +535,13 @@ impl Dynamics {
     fn linear_part(&self, q: &[f64], v: &[f64], a: &mut [f64]) {
         let n = self.n;
         let (q, v, a) = (&q[..n], &v[..n], &mut a[..n]);
-        for (((ai, &f), &(k, c)), (&qi, &vi)) in a
-            .iter_mut()
-            .zip(&self.f_ext)
-            .zip(&self.lin_diag)
-            .zip(q.iter().zip(v))
-        {
-            *ai = f - k * qi - c * vi;
+        let (f, k, c) = (
+            &self.f_ext[..n],
+            &self.lin_diag_k[..n],
+            &self.lin_diag_c[..n],
+        );
+        for i in 0..n {
+            a[i] = f[i] - k[i] * q[i] - c[i] * v[i];
         }
         for &(i, first, end) in &self.lin_rows {
             let (mut sk, mut sc) = (0.0, 0.0);
@@ -637,9 +681,14 @@ impl Dynamics {
             impact: vec![0.0; m * period],
             sin_z: Vec::new(),
             sin_rot: Vec::new(),
-            ring_c: Vec::new(),
-            ring_s: Vec::new(),
-            ring_rot: Vec::new(),
+            ring_w_re: Vec::new(),
+            ring_w_im: Vec::new(),
+            ring_v_re: Vec::new(),
+            ring_v_im: Vec::new(),
+            ring_z_re: Vec::new(),
+            ring_z_im: Vec::new(),
+            ring_rot_re: Vec::new(),
+            ring_rot_im: Vec::new(),
             next: usize::MAX,
         };
         for (j, mesh) in self.meshes.iter().enumerate() {
@@ -658,17 +707,25 @@ impl Dynamics {
             }
         }
         if let Some(r) = &self.ring {
-            let len = r.angles.len() * r.modes.len();
-            g.ring_c = vec![1.0; len];
-            g.ring_s = vec![0.0; len];
-            g.ring_rot = r
-                .coef
-                .iter()
-                .map(|cf| {
-                    let (sn, cs) = (cf.m_omega * half).sin_cos();
-                    (cs, sn)
-                })
-                .collect();
+            let nm = r.modes.len();
+            g.ring_z_re = vec![1.0; nm];
+            g.ring_z_im = vec![0.0; nm];
+            for cf in &r.coef {
+                let (sn, cs) = (cf.m_omega * half).sin_cos();
+                g.ring_rot_re.push(cs);
+                g.ring_rot_im.push(sn);
+            }
+            for &psi in &r.angles {
+                for (md, cf) in r.modes.iter().zip(&r.coef) {
+                    // W = (A − iB) e^{iβ}, β = m(ψ − θ_o); V = i mΩ_c W.
+                    let (sb, cb) = (f64::from(md.order) * (psi - md.theta_o)).sin_cos();
+                    let (w_re, w_im) = (cf.a * cb + cf.b * sb, cf.a * sb - cf.b * cb);
+                    g.ring_w_re.push(w_re);
+                    g.ring_w_im.push(w_im);
+                    g.ring_v_re.push(-cf.m_omega * w_im);
+                    g.ring_v_im.push(cf.m_omega * w_re);
+                }
+            }
         }
         g
     }
@@ -676,11 +733,12 @@ impl Dynamics {
     /// [`Dynamics::eval_time`] at t_i = i h/2 of `grid` (no trigonometry when called for
     /// i = 0, 1, 2, … in turn): the mesh-cycle terms from the grid's tables (one entry per
     /// half step of a mesh cycle, the values of [`Dynamics::eval_time`] at those phases), the
-    /// sinusoidal errors and the ring modes' angles m(θ_n − θ_o) at each planet as phasors
-    /// e^{i(ωt + φ)} advanced by
-    /// e^{iω h/2} per half step and recomputed with `sin_cos` at the start of every mesh cycle
-    /// and whenever i is not the next index (the recurrence's round-off stays below
-    /// 2·period ε). Without whole half steps per mesh cycle it is [`Dynamics::eval_time`].
+    /// sinusoidal errors e^{i(ωt + φ)} and each ring mode's turning part e^{i m Ω_c t} as
+    /// phasors advanced by e^{iω h/2} per half step and recomputed with `sin_cos` at the start
+    /// of every mesh cycle and whenever i is not the next index (the recurrence's round-off
+    /// stays below 2·period ε); the ring gradients of every planet then follow from one
+    /// complex product per planet and mode with constants of the grid ([`TimeGrid`]). Without
+    /// whole half steps per mesh cycle it is [`Dynamics::eval_time`].
     pub fn eval_time_grid(&self, grid: &mut TimeGrid, i: usize, tt: &mut TimeTerms) {
         let t = i as f64 * grid.half;
         if grid.period == 0 {
@@ -697,17 +755,13 @@ impl Dynamics {
                 }
             }
             if let Some(r) = &self.ring {
-                let nm = r.modes.len();
-                for p in 0..r.angles.len() {
-                    let (sn, cs) = (r.angles[p] + r.omega_c * t).sin_cos();
-                    let span = p * nm..(p + 1) * nm;
-                    r.phases_from(
-                        cs,
-                        sn,
-                        &mut grid.ring_c[span.clone()],
-                        &mut grid.ring_s[span],
-                        &mut tt.scratch,
-                    );
+                // z_k = e^{i m_k Ω_c t} = (cos Ω_c t + i sin Ω_c t)^{m_k}.
+                let (sn, cs) = (r.omega_c * t).sin_cos();
+                let (cm, sm) = tt.scratch.split_at_mut(r.max_order + 1);
+                RingCoupling::powers(cs, sn, cm, sm);
+                for (k, cf) in r.coef.iter().enumerate() {
+                    grid.ring_z_re[k] = cm[cf.order];
+                    grid.ring_z_im[k] = sm[cf.order];
                 }
             }
         }
@@ -732,19 +786,22 @@ impl Dynamics {
         }
         if let Some(r) = &self.ring {
             let nm = r.modes.len();
+            let (zr, zi) = (&mut grid.ring_z_re[..nm], &mut grid.ring_z_im[..nm]);
             for p in 0..r.angles.len() {
                 let span = p * nm..(p + 1) * nm;
                 let (g, dg) = (&mut tt.ring_g[span.clone()], &mut tt.ring_dg[span.clone()]);
-                let (cp, sp) = (&mut grid.ring_c[span.clone()], &mut grid.ring_s[span]);
+                let (wr, wi) = (&grid.ring_w_re[span.clone()], &grid.ring_w_im[span.clone()]);
+                let (vr, vi) = (&grid.ring_v_re[span.clone()], &grid.ring_v_im[span]);
                 for k in 0..nm {
-                    let cf = &r.coef[k];
-                    let (c, s) = (cp[k], sp[k]);
-                    g[k] = cf.a * c + cf.b * s;
-                    dg[k] = cf.m_omega * (cf.b * c - cf.a * s);
-                    let rot = grid.ring_rot[k];
-                    cp[k] = c * rot.0 - s * rot.1;
-                    sp[k] = s * rot.0 + c * rot.1;
+                    g[k] = wr[k] * zr[k] - wi[k] * zi[k];
+                    dg[k] = vr[k] * zr[k] - vi[k] * zi[k];
                 }
+            }
+            let (rr, ri) = (&grid.ring_rot_re[..nm], &grid.ring_rot_im[..nm]);
+            for k in 0..nm {
+                let (c, s) = (zr[k], zi[k]);
+                zr[k] = c * rr[k] - s * ri[k];
+                zi[k] = s * rr[k] + c * ri[k];
             }
         }
         grid.next = i + 1;
@@ -766,12 +823,9 @@ impl Dynamics {
             let nm = r.modes.len();
             let g = &tt.ring_g[m.planet * nm..(m.planet + 1) * nm];
             let dg = &tt.ring_dg[m.planet * nm..(m.planet + 1) * nm];
-            let qm = &q[r.first..r.first + nm];
-            let vm = &v[r.first..r.first + nm];
-            for ((&gk, &dgk), (&qk, &vk)) in g.iter().zip(dg).zip(qm.iter().zip(vm)) {
-                delta += gk * qk;
-                delta_dot += gk * vk + dgk * qk;
-            }
+            let (d0, d1) = ring_dots(g, dg, &q[r.first..r.first + nm], &v[r.first..r.first + nm]);
+            delta += d0;
+            delta_dot += d1;
         }
         let (force, lost) = contact_force(k, m.c, delta, delta_dot, self.backlash);
         MeshState {
@@ -1114,12 +1168,14 @@ pub fn assemble(
         slowest_decay: f64::INFINITY,
         start: StartPlan::default(),
         ring,
-        lin_diag: Vec::with_capacity(n),
+        lin_diag_k: Vec::with_capacity(n),
+        lin_diag_c: Vec::with_capacity(n),
         lin_rows: Vec::new(),
         lin_off: Vec::new(),
     };
     for i in 0..n {
-        d.lin_diag.push((d.k_lin[i * n + i], d.c_lin[i * n + i]));
+        d.lin_diag_k.push(d.k_lin[i * n + i]);
+        d.lin_diag_c.push(d.c_lin[i * n + i]);
         let first = d.lin_off.len();
         for j in (0..n).filter(|&j| j != i) {
             let (kv, cv) = (d.k_lin[i * n + j], d.c_lin[i * n + j]);

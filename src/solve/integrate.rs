@@ -20,7 +20,7 @@ use faer::{Mat, linalg::solvers::Solve};
 use crate::model::excitation::SolverSettings;
 use crate::model::lumped::MeshKind;
 use crate::model::raw::Scheme;
-use crate::solve::dynamics::{Dynamics, MeshState, SolveError, TimeGrid, TimeTerms};
+use crate::solve::dynamics::{Dynamics, MeshState, SolveError, TimeGrid, TimeTerms, dot};
 
 /// The time grid of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -186,11 +186,9 @@ impl Recorder {
             let mut w = q[crate::model::lumped::Dofs::RING] * phi.cos()
                 + q[crate::model::lumped::Dofs::RING + 1] * phi.sin();
             let nm = r.modes.len();
-            for k in 0..nm {
-                let qk = q[r.first + k];
-                w += self.probe[k] * qk;
-                self.r.modal[i * nm + k] = qk;
-            }
+            let qm = &q[r.first..r.first + nm];
+            w += dot(&self.probe, qm);
+            self.r.modal[i * nm..(i + 1) * nm].copy_from_slice(qm);
             self.r.rim[i] = w;
         }
         for j in 0..m {
@@ -201,9 +199,7 @@ impl Recorder {
             if let (Some(r), MeshKind::RingPlanet) = (&d.ring, d.meshes[j].kind) {
                 let nm = r.modes.len();
                 let p = d.meshes[j].planet;
-                for k in 0..nm {
-                    ra += tt.ring_g[p * nm + k] * a[r.first + k];
-                }
+                ra += dot(&tt.ring_g[p * nm..(p + 1) * nm], &a[r.first..r.first + nm]);
             }
             self.r.delta[i * m + j] = states[j].delta;
             self.r.force[i * m + j] = states[j].force;
