@@ -116,6 +116,11 @@ pub struct MeshDyn {
     pub planet: usize,
     /// Deflection gradient (Lin & Parker 1999 eq. 2).
     pub g: [(usize, f64); 6],
+    /// The same gradient as the hot path reads it: the first DOF of each of the two bodies
+    /// in mesh (sun or ring, then the planet; each body's (x, y, u) are consecutive) …
+    pub bodies: [usize; 2],
+    /// … and their three coefficients each (`g` in its order).
+    pub gb: [[f64; 3]; 2],
     /// Index into [`Dynamics::cycles`].
     pub cycle: usize,
     /// Mesh-cycle lag γ: τ(t) = f_mesh t − γ.
@@ -815,9 +820,12 @@ impl Dynamics {
         let k = tt.k[j];
         let mut delta = tt.e[j];
         let mut delta_dot = tt.e_dot[j];
-        for &(i, g) in &m.g {
-            delta += g * q[i];
-            delta_dot += g * v[i];
+        for (&b, g) in m.bodies.iter().zip(&m.gb) {
+            let (q, v) = (&q[b..b + 3], &v[b..b + 3]);
+            for l in 0..3 {
+                delta += g[l] * q[l];
+                delta_dot += g[l] * v[l];
+            }
         }
         if let (Some(r), MeshKind::RingPlanet) = (&self.ring, m.kind) {
             let nm = r.modes.len();
@@ -855,8 +863,11 @@ impl Dynamics {
             let st = self.mesh_state_with(j, tt, q, v);
             let f = st.force + st.impact;
             let mesh = &self.meshes[j];
-            for &(i, g) in &mesh.g {
-                a[i] -= f * g;
+            for (&b, g) in mesh.bodies.iter().zip(&mesh.gb) {
+                let a = &mut a[b..b + 3];
+                for l in 0..3 {
+                    a[l] -= f * g[l];
+                }
             }
             if let (Some(r), MeshKind::RingPlanet) = (&self.ring, mesh.kind) {
                 let nm = r.modes.len();
@@ -1121,10 +1132,21 @@ pub fn assemble(
             }
         };
         sinus.retain(|s| s.a != 0.0);
+        // Two bodies of three consecutive DOFs each, as `model::lumped` builds every mesh.
+        assert!(
+            (0..6).all(|l| ms.g[l].0 == ms.g[l / 3 * 3].0 + l % 3),
+            "mesh gradient not in two bodies of three consecutive DOFs: {:?}",
+            ms.g
+        );
         meshes.push(MeshDyn {
             kind: ms.kind,
             planet: i,
             g: ms.g,
+            bodies: [ms.g[0].0, ms.g[3].0],
+            gb: [
+                [ms.g[0].1, ms.g[1].1, ms.g[2].1],
+                [ms.g[3].1, ms.g[4].1, ms.g[5].1],
+            ],
             cycle,
             lag,
             c,

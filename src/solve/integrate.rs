@@ -193,8 +193,11 @@ impl Recorder {
         }
         for j in 0..m {
             let mut ra = 0.0;
-            for &(k, g) in &d.meshes[j].g {
-                ra += g * a[k];
+            for (&b, g) in d.meshes[j].bodies.iter().zip(&d.meshes[j].gb) {
+                let a = &a[b..b + 3];
+                for l in 0..3 {
+                    ra += g[l] * a[l];
+                }
             }
             if let (Some(r), MeshKind::RingPlanet) = (&d.ring, d.meshes[j].kind) {
                 let nm = r.modes.len();
