@@ -1,5 +1,7 @@
 //! `gearsweep plan SWEEP [--shards N] [--json] [--yes]`: runs per axis, total, shard split,
-//! disk and time estimates from a short calibration run (1–3 real runs).
+//! disk and time estimates from a short calibration: a stratified sample of real runs
+//! (`runner::calibration_indices`), timed on the threads the sweep would use, with the
+//! estimate's two-standard-error band.
 
 use std::path::PathBuf;
 
@@ -9,6 +11,11 @@ use crate::sweep::runner;
 use crate::sweep::store::{self, RunRecord, Schemas};
 use crate::sweep::tables::TableKind;
 
+/// Wall time after which the calibration starts no further run (it still times at least
+/// `runner::CALIBRATION_MIN_RUNS`): a plan stays quick for a sweep of slow runs, at the price
+/// of a wider error band.
+const CALIBRATION_BUDGET: std::time::Duration = std::time::Duration::from_secs(10);
+
 /// Arguments of `plan`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct PlanArgs {
@@ -17,8 +24,9 @@ pub(crate) struct PlanArgs {
     /// Shard count to show the split for (default: the sweep file's `[output] shards`, else 1).
     #[arg(long)]
     shards: Option<u64>,
-    /// Calibration runs to time (0 ..= 3).
-    #[arg(long, default_value_t = 3)]
+    /// Calibration runs to time (0 ..= 256): a stratified sample over the grid, run on the
+    /// estimate's threads; no run starts after 10 s once three are done.
+    #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u64).range(0..=256))]
     calibrate: u64,
     /// Threads the time estimate assumes (default: available cores).
     #[arg(long)]
@@ -60,7 +68,13 @@ pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
             .map(|n| n.get())
             .unwrap_or(1)
     });
-    let cal = runner::calibrate(&plan, a.calibrate.min(3), &crate::post::run::simulate);
+    let cal = runner::calibrate(
+        &plan,
+        a.calibrate,
+        threads,
+        CALIBRATION_BUDGET,
+        &crate::post::run::simulate,
+    );
     let schemas = Schemas::of(&plan);
     let recs: Vec<&RunRecord> = cal.iter().map(|(r, _)| r).collect();
     let secs: Vec<f64> = cal.iter().map(|(_, d)| d.as_secs_f64()).collect();
@@ -84,7 +98,9 @@ pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
     };
     let parts = plan.total.div_ceil(plan.output.batch_size);
     let disk = row_bytes.map(|r| r * plan.total + part_bytes.unwrap_or(0) * parts);
-    let wall = per_run.map(|t| t * plan.total as f64 / threads as f64);
+    let est = runner::wall_estimate(&secs, plan.total, threads);
+    let wall = est.map(|e| e.0);
+    let wall_err = est.and_then(|e| e.1);
     let dims = plan.dim_summary();
     let shard_list: Vec<serde_json::Value> = (0..shards)
         .map(|i| {
@@ -116,7 +132,7 @@ pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
                 "failed": failed_cal,
                 "threads": threads,
             },
-            "estimate": { "disk_bytes": disk, "wall_seconds": wall },
+            "estimate": { "disk_bytes": disk, "wall_seconds": wall, "wall_seconds_2se": wall_err },
         }));
     }
     outln!("sweep {} (spec hash {})", plan.name, &plan.spec_hash[..16]);
@@ -144,10 +160,16 @@ pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
     }
     match (per_run, disk, wall) {
         (Some(t), Some(d), Some(w)) => {
-            outln!("calibration: {} runs, {t:.4} s per run", secs.len());
-            outln!("estimate: {:.1} MB on disk", d as f64 / 1e6);
             outln!(
-                "estimate: {:.0} s wall time on {threads} threads ({:.2} h)",
+                "calibration: {} runs (a stratified sample, {threads} threads), {t:.4} s per run",
+                secs.len()
+            );
+            outln!("estimate: {:.1} MB on disk", d as f64 / 1e6);
+            let band = wall_err.map_or(String::new(), |e| {
+                format!(" ± {e:.0} s (two standard errors of the sample)")
+            });
+            outln!(
+                "estimate: {:.0} s wall time on {threads} threads ({:.2} h){band}",
                 w,
                 w / 3600.0
             );

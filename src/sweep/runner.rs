@@ -13,9 +13,12 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
+use rayon::prelude::*;
+
 use crate::model::system::System;
 use crate::post::record::{METRIC_COLUMNS, OutputOptions, RunOutput};
 use crate::sweep::plan::Plan;
+use crate::sweep::rng;
 use crate::sweep::store::{self, Layout, RunRecord, Schemas, StoreError};
 
 /// What the progress reporter is told.
@@ -362,25 +365,90 @@ fn write_status(
     )
 }
 
-/// Time a few real runs (calibration for `plan`): indices spread over the plan.
-pub fn calibrate<F, E>(plan: &Plan, n: u64, f: &F) -> Vec<(RunRecord, Duration)>
+/// The grid indices [`calibrate`] times: a stratified sample of `n` runs (n ≤ total), one
+/// drawn uniformly from each of the n equal strata [k·T/n, (k+1)·T/n) of the grid, with draws
+/// seeded by the spec hash (the same sweep gives the same sample). Stratification keeps the
+/// sample spread over every axis block, so a grid whose run times vary by 10× along an axis
+/// (speed: the low speeds take the longest) is not estimated from its first, middle and last
+/// runs only.
+pub fn calibration_indices(plan: &Plan, n: u64) -> Vec<u64> {
+    let n = n.min(plan.total);
+    let seed = rng::stream(0x6361_6c69_6272_6174, &plan.spec_hash);
+    (0..n)
+        .map(|k| {
+            let (lo, hi) = (k * plan.total / n, (k + 1) * plan.total / n);
+            let u = rng::uniform01(seed, k, 0);
+            (lo + ((hi - lo) as f64 * u) as u64).min(hi - 1)
+        })
+        .collect()
+}
+
+/// Calibration runs [`calibrate`] always completes before its time budget may stop it.
+pub const CALIBRATION_MIN_RUNS: usize = 3;
+
+/// Time real runs for `plan`'s estimates: the runs of [`calibration_indices`], executed on
+/// `threads` threads as a sweep would run them (so each run's time includes the contention
+/// of its neighbours). The strata are taken in a seeded random order, and no run starts once
+/// `budget` has passed and [`CALIBRATION_MIN_RUNS`] are done, so the runs timed are still a
+/// random subset of the strata (an unbiased sample) when the sweep's runs are slow. Returned
+/// in index order.
+pub fn calibrate<F, E>(
+    plan: &Plan,
+    n: u64,
+    threads: usize,
+    budget: Duration,
+    f: &F,
+) -> Vec<(RunRecord, Duration)>
 where
     F: Fn(&System, &OutputOptions) -> Result<RunOutput, E> + Sync + ?Sized,
     E: std::fmt::Display,
 {
-    let n = n.min(plan.total);
-    (0..n)
-        .map(|k| {
-            let g = if n <= 1 {
-                0
-            } else {
-                k * (plan.total - 1) / (n - 1)
-            };
-            let t = Instant::now();
-            let r = run_one(plan, g, 0, f);
-            (r, t.elapsed())
-        })
-        .collect()
+    let mut idx = calibration_indices(plan, n);
+    // Fisher–Yates with the seeded draws (Knuth, TAOCP vol. 2, 3.4.2 Algorithm P).
+    let seed = rng::stream(0x6f72_6465_72, &plan.spec_hash);
+    for k in (1..idx.len()).rev() {
+        let j = ((k + 1) as f64 * rng::uniform01(seed, k as u64, 0)) as usize;
+        idx.swap(k, j.min(k));
+    }
+    let start = Instant::now();
+    let done = AtomicU64::new(0);
+    let time = |&g: &u64| {
+        if start.elapsed() > budget && done.load(Ordering::SeqCst) >= CALIBRATION_MIN_RUNS as u64 {
+            return None;
+        }
+        let t = Instant::now();
+        let r = run_one(plan, g, 0, f);
+        done.fetch_add(1, Ordering::SeqCst);
+        Some((r, t.elapsed()))
+    };
+    let mut out: Vec<(RunRecord, Duration)> = match rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+    {
+        Ok(pool) => pool.install(|| idx.par_iter().with_max_len(1).filter_map(time).collect()),
+        Err(_) => idx.iter().filter_map(time).collect(),
+    };
+    out.sort_by_key(|(r, _)| r.grid_index);
+    out
+}
+
+/// Wall-time estimate of a sweep of `total` runs on `threads` threads from the calibration
+/// runs' times `secs`: total · mean / threads, and two standard errors of it,
+/// 2 · total · s / (√n · threads) with s the sample standard deviation (the simple-random-
+/// sample error, which bounds the stratified sample's; Cochran, *Sampling Techniques*, 3rd ed.
+/// 1977, §5.6). `None` without calibration runs; the error is `None` with fewer than two.
+pub fn wall_estimate(secs: &[f64], total: u64, threads: usize) -> Option<(f64, Option<f64>)> {
+    if secs.is_empty() {
+        return None;
+    }
+    let n = secs.len() as f64;
+    let mean = secs.iter().sum::<f64>() / n;
+    let scale = total as f64 / threads.max(1) as f64;
+    let err = (secs.len() > 1).then(|| {
+        let var = secs.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        2.0 * scale * (var / n).sqrt()
+    });
+    Some((mean * scale, err))
 }
 
 #[cfg(test)]
@@ -394,6 +462,65 @@ mod tests {
         let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps"));
         let text = format!("name = \"t\"\nsystem = \"systems/paper-l-ring.toml\"\n{body}");
         Plan::from_text("t.toml", &text, dir, false).unwrap()
+    }
+
+    #[test]
+    fn calibration_is_one_seeded_draw_per_stratum() {
+        let p =
+            plan("[axes]\n\"operating.sun_speed_rpm\" = { from = 100, to = 7000, step = 10 }\n");
+        assert_eq!(p.total, 691);
+        let a = calibration_indices(&p, 32);
+        assert_eq!(a, calibration_indices(&p, 32), "seeded by the spec hash");
+        assert_eq!(a.len(), 32);
+        for (k, &g) in a.iter().enumerate() {
+            let (lo, hi) = (k as u64 * 691 / 32, (k as u64 + 1) * 691 / 32);
+            assert!(
+                (lo..hi).contains(&g),
+                "stratum {k}: {g} not in [{lo}, {hi})"
+            );
+        }
+        // Not the stratum starts: the draws spread inside the strata.
+        assert!(a.iter().enumerate().any(|(k, &g)| g != k as u64 * 691 / 32));
+        // More runs asked for than the grid holds: every run once.
+        let q = plan("[axes]\n\"planets.count\" = [3, 4, 5]\n");
+        assert_eq!(calibration_indices(&q, 32), vec![0, 1, 2]);
+    }
+
+    #[test]
+    fn wall_estimate_is_the_sample_mean_with_two_standard_errors() {
+        assert_eq!(wall_estimate(&[], 100, 2), None);
+        assert_eq!(wall_estimate(&[0.5], 100, 2), Some((25.0, None)));
+        // Mean 2, sample variance ((−1)² + 0 + 1²) / 2 = 1: 2 · (1000 / 4) · √(1/3).
+        let (w, e) = wall_estimate(&[1.0, 2.0, 3.0], 1000, 4).unwrap();
+        assert!((w - 500.0).abs() < 1e-9);
+        assert!((e.unwrap() - 500.0 / 3f64.sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn calibration_times_the_sample_and_stops_at_its_budget() {
+        let p =
+            plan("[axes]\n\"operating.sun_speed_rpm\" = { from = 100, to = 7000, step = 10 }\n");
+        let f = |_: &System, _: &OutputOptions| -> Result<RunOutput, String> {
+            std::thread::sleep(Duration::from_millis(20));
+            Err("not computed".into())
+        };
+        let all = calibrate(&p, 8, 2, Duration::from_secs(60), &f);
+        let idx: Vec<u64> = all.iter().map(|(r, _)| r.grid_index).collect();
+        assert_eq!(idx, calibration_indices(&p, 8));
+        assert!(all.iter().all(|(_, d)| *d >= Duration::from_millis(20)));
+        // A zero budget still times the minimum, and no more than one run per thread beyond.
+        let few = calibrate(&p, 32, 2, Duration::ZERO, &f);
+        assert!(
+            (CALIBRATION_MIN_RUNS..=CALIBRATION_MIN_RUNS + 2).contains(&few.len()),
+            "{} runs",
+            few.len()
+        );
+        let sample = calibration_indices(&p, 32);
+        assert!(few.iter().all(|(r, _)| sample.contains(&r.grid_index)));
+        assert!(
+            few.windows(2)
+                .all(|w| w[0].0.grid_index < w[1].0.grid_index)
+        );
     }
 
     #[test]

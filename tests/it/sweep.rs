@@ -171,7 +171,12 @@ fn plan_counts_runs_axes_and_shards() {
         next = x["end"].as_u64().unwrap();
     }
     assert_eq!(next, 92);
-    assert_eq!(v["calibration"]["runs"], 3);
+    // The default calibration: a stratified sample of 32 runs (quick.toml's are fast, so only
+    // a very slow machine would reach the 10 s budget; it still times at least 3), with its
+    // error band.
+    let runs = v["calibration"]["runs"].as_u64().unwrap();
+    assert!((3..=32).contains(&runs), "{runs} calibration runs");
+    assert!(v["estimate"]["wall_seconds_2se"].as_f64().unwrap() >= 0.0);
     assert!(v["estimate"]["disk_bytes"].as_u64().unwrap() > 0);
     assert!(v["estimate"]["wall_seconds"].as_f64().unwrap() >= 0.0);
     let v = run_json(&["plan", s(&root().join("sweeps/paper-fig12.toml")), "--json"]);
