@@ -405,7 +405,7 @@ where
 {
     let mut idx = calibration_indices(plan, n);
     // Fisher–Yates with the seeded draws (Knuth, TAOCP vol. 2, 3.4.2 Algorithm P).
-    let seed = rng::stream(0x6f72_6465_72, &plan.spec_hash);
+    let seed = rng::stream(0x006f_7264_6572, &plan.spec_hash);
     for k in (1..idx.len()).rev() {
         let j = ((k + 1) as f64 * rng::uniform01(seed, k as u64, 0)) as usize;
         idx.swap(k, j.min(k));
