@@ -187,10 +187,18 @@ fn overhead(tmp: &Path, shard: ShardSel) {
     .unwrap();
     let engine = t.elapsed().as_secs_f64();
     assert_eq!(a.computed, b.computed);
+    // The engine's cost is mostly per part (encode, fsync, rename), so a 12-run shard, one part
+    // of a few milliseconds against well under a second of solver time, overstates it: the
+    // target is judged on the whole of quick.toml (the full bench).
+    let target = if shard.count == 1 {
+        "target ≤ 2 %"
+    } else {
+        "smoke check: one part's commit over few runs; the ≤ 2 % target is judged on the full bench"
+    };
     println!(
         "engine overhead on quick.toml shard {}/{} ({} runs, 1 thread): solver {solver:.2} s, \
          engine alone (same plan, recorded outputs, zero-cost run function) {engine:.3} s = {:.2} % of solver time \
-         (target ≤ 2 %); in the real run: wall {wall_real:.2} s − solver = {:.3} s = {:.2} %",
+         ({target}); in the real run: wall {wall_real:.2} s − solver = {:.3} s = {:.2} %",
         shard.index,
         shard.count,
         a.computed,
