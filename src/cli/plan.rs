@@ -78,11 +78,8 @@ pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
     let schemas = Schemas::of(&plan);
     let recs: Vec<&RunRecord> = cal.iter().map(|(r, _)| r).collect();
     let secs: Vec<f64> = cal.iter().map(|(_, d)| d.as_secs_f64()).collect();
-    let per_run = if secs.is_empty() {
-        None
-    } else {
-        Some(secs.iter().sum::<f64>() / secs.len() as f64)
-    };
+    let est = runner::wall_estimate(&secs, plan.total, threads);
+    let per_run = est.map(|e| e.per_run);
     // Disk: per-row bytes from the growth between 1 and n encoded rows, plus a footer per part.
     let (row_bytes, part_bytes) = if recs.is_empty() {
         (None, None)
@@ -98,9 +95,8 @@ pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
     };
     let parts = plan.total.div_ceil(plan.output.batch_size);
     let disk = row_bytes.map(|r| r * plan.total + part_bytes.unwrap_or(0) * parts);
-    let est = runner::wall_estimate(&secs, plan.total, threads);
-    let wall = est.map(|e| e.0);
-    let wall_err = est.and_then(|e| e.1);
+    let wall = est.map(|e| e.wall);
+    let wall_err = est.and_then(|e| e.two_se);
     let dims = plan.dim_summary();
     let shard_list: Vec<serde_json::Value> = (0..shards)
         .map(|i| {

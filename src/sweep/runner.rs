@@ -432,23 +432,38 @@ where
     out
 }
 
+/// Wall-time estimate of a sweep from its calibration runs ([`wall_estimate`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WallEstimate {
+    /// Mean time of one calibration run (s).
+    pub per_run: f64,
+    /// total · mean / threads (s).
+    pub wall: f64,
+    /// Two standard errors of `wall` (s); `None` with fewer than two runs.
+    pub two_se: Option<f64>,
+}
+
 /// Wall-time estimate of a sweep of `total` runs on `threads` threads from the calibration
 /// runs' times `secs`: total · mean / threads, and two standard errors of it,
 /// 2 · total · s / (√n · threads) with s the sample standard deviation (the simple-random-
 /// sample error, which bounds the stratified sample's; Cochran, *Sampling Techniques*, 3rd ed.
-/// 1977, §5.6). `None` without calibration runs; the error is `None` with fewer than two.
-pub fn wall_estimate(secs: &[f64], total: u64, threads: usize) -> Option<(f64, Option<f64>)> {
+/// 1977, §5.6). `None` without calibration runs.
+pub fn wall_estimate(secs: &[f64], total: u64, threads: usize) -> Option<WallEstimate> {
     if secs.is_empty() {
         return None;
     }
     let n = secs.len() as f64;
     let mean = secs.iter().sum::<f64>() / n;
     let scale = total as f64 / threads.max(1) as f64;
-    let err = (secs.len() > 1).then(|| {
+    let two_se = (secs.len() > 1).then(|| {
         let var = secs.iter().map(|t| (t - mean).powi(2)).sum::<f64>() / (n - 1.0);
         2.0 * scale * (var / n).sqrt()
     });
-    Some((mean * scale, err))
+    Some(WallEstimate {
+        per_run: mean,
+        wall: mean * scale,
+        two_se,
+    })
 }
 
 #[cfg(test)]
@@ -489,11 +504,19 @@ mod tests {
     #[test]
     fn wall_estimate_is_the_sample_mean_with_two_standard_errors() {
         assert_eq!(wall_estimate(&[], 100, 2), None);
-        assert_eq!(wall_estimate(&[0.5], 100, 2), Some((25.0, None)));
+        assert_eq!(
+            wall_estimate(&[0.5], 100, 2),
+            Some(WallEstimate {
+                per_run: 0.5,
+                wall: 25.0,
+                two_se: None
+            })
+        );
         // Mean 2, sample variance ((−1)² + 0 + 1²) / 2 = 1: 2 · (1000 / 4) · √(1/3).
-        let (w, e) = wall_estimate(&[1.0, 2.0, 3.0], 1000, 4).unwrap();
-        assert!((w - 500.0).abs() < 1e-9);
-        assert!((e.unwrap() - 500.0 / 3f64.sqrt()).abs() < 1e-9);
+        let e = wall_estimate(&[1.0, 2.0, 3.0], 1000, 4).unwrap();
+        assert!((e.per_run - 2.0).abs() < 1e-12);
+        assert!((e.wall - 500.0).abs() < 1e-9);
+        assert!((e.two_se.unwrap() - 500.0 / 3f64.sqrt()).abs() < 1e-9);
     }
 
     #[test]
