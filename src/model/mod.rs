@@ -7,7 +7,8 @@
 //! 1. `csv`, `raw`, `defaults`, `check`: CSV conventions, raw TOML types, defaults, value
 //!    rules;
 //! 2. `geometry` (involute relations), `stiffness` (ISO 6336-1 method B, `MeshCycle`);
-//! 3. `material`, `excitation`, `mesh_table`;
+//! 3. `material`, `ring_fe` (the ring body's section and its finite elements), `excitation`,
+//!    `mesh_table`;
 //! 4. `gearset` (uses `geometry`, `stiffness`);
 //! 5. `planets`, `operating`, `lumped_params` (use `gearset`; `lumped_params` also
 //!    `material`);
@@ -34,12 +35,13 @@ pub mod planets;
 pub mod raw;
 pub mod reference;
 pub mod ring;
+pub mod ring_fe;
 pub mod samples;
 pub mod stiffness;
 pub mod system;
 
 /// The model's modules in the order of the list above: each may import only those before it.
-pub const MODULE_ORDER: [&str; 19] = [
+pub const MODULE_ORDER: [&str; 20] = [
     "csv",
     "raw",
     "defaults",
@@ -47,6 +49,7 @@ pub const MODULE_ORDER: [&str; 19] = [
     "geometry",
     "stiffness",
     "material",
+    "ring_fe",
     "excitation",
     "mesh_table",
     "gearset",
@@ -66,7 +69,7 @@ mod tests {
     use super::MODULE_ORDER;
 
     /// Source of each model module, in [`MODULE_ORDER`].
-    const SOURCES: [&str; 19] = [
+    const SOURCES: [&str; 20] = [
         include_str!("csv.rs"),
         include_str!("raw.rs"),
         include_str!("defaults.rs"),
@@ -74,6 +77,7 @@ mod tests {
         include_str!("geometry.rs"),
         include_str!("stiffness.rs"),
         include_str!("material.rs"),
+        include_str!("ring_fe/mod.rs"),
         include_str!("excitation.rs"),
         include_str!("mesh_table.rs"),
         include_str!("gearset.rs"),
