@@ -68,28 +68,39 @@ pub const MODULE_ORDER: [&str; 20] = [
 mod tests {
     use super::MODULE_ORDER;
 
-    /// Source of each model module, in [`MODULE_ORDER`].
-    const SOURCES: [&str; 20] = [
-        include_str!("csv.rs"),
-        include_str!("raw.rs"),
-        include_str!("defaults.rs"),
-        include_str!("check.rs"),
-        include_str!("geometry.rs"),
-        include_str!("stiffness.rs"),
-        include_str!("material.rs"),
+    /// The non-test files of `ring_fe` (its `tests.rs` is compiled only under `cfg(test)`).
+    const RING_FE: &[&str] = &[
         include_str!("ring_fe/mod.rs"),
-        include_str!("excitation.rs"),
-        include_str!("mesh_table.rs"),
-        include_str!("gearset.rs"),
-        include_str!("planets.rs"),
-        include_str!("operating.rs"),
-        include_str!("lumped_params.rs"),
-        include_str!("lumped.rs"),
-        include_str!("ring.rs"),
-        include_str!("mesh_stiffness.rs"),
-        include_str!("system.rs"),
-        include_str!("pem.rs"),
-        include_str!("samples.rs"),
+        include_str!("ring_fe/section.rs"),
+        include_str!("ring_fe/mesh.rs"),
+        include_str!("ring_fe/element.rs"),
+        include_str!("ring_fe/assemble.rs"),
+        include_str!("ring_fe/eigen.rs"),
+        include_str!("ring_fe/modes.rs"),
+    ];
+
+    /// Source files of each model module, in [`MODULE_ORDER`].
+    const SOURCES: [&[&str]; 20] = [
+        &[include_str!("csv.rs")],
+        &[include_str!("raw.rs")],
+        &[include_str!("defaults.rs")],
+        &[include_str!("check.rs")],
+        &[include_str!("geometry.rs")],
+        &[include_str!("stiffness.rs")],
+        &[include_str!("material.rs")],
+        RING_FE,
+        &[include_str!("excitation.rs")],
+        &[include_str!("mesh_table.rs")],
+        &[include_str!("gearset.rs")],
+        &[include_str!("planets.rs")],
+        &[include_str!("operating.rs")],
+        &[include_str!("lumped_params.rs")],
+        &[include_str!("lumped.rs")],
+        &[include_str!("ring.rs")],
+        &[include_str!("mesh_stiffness.rs")],
+        &[include_str!("system.rs")],
+        &[include_str!("pem.rs")],
+        &[include_str!("samples.rs")],
     ];
 
     /// The model modules `src` names as `crate::model::<name>` outside comments and outside
@@ -116,8 +127,8 @@ mod tests {
     #[test]
     fn imports_follow_the_module_order() {
         let mut upward = Vec::new();
-        for (rank, (name, src)) in MODULE_ORDER.iter().zip(SOURCES).enumerate() {
-            for dep in model_imports(src) {
+        for (rank, (name, files)) in MODULE_ORDER.iter().zip(SOURCES).enumerate() {
+            for dep in files.iter().flat_map(|src| model_imports(src)) {
                 match MODULE_ORDER.iter().position(|m| *m == dep) {
                     Some(r) if r < rank => {}
                     _ => upward.push(format!("{name} -> {dep}")),
@@ -125,6 +136,9 @@ mod tests {
             }
         }
         assert!(upward.is_empty(), "imports against the order: {upward:?}");
+        // The ring FE is a leaf: no file of it names another model module.
+        let ring_fe: Vec<String> = RING_FE.iter().flat_map(|src| model_imports(src)).collect();
+        assert!(ring_fe.is_empty(), "ring_fe imports {ring_fe:?}");
         assert_eq!(
             model_imports("use crate::model::a::B;\n// crate::model::c\n"),
             ["a"]

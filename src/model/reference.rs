@@ -42,6 +42,32 @@ pub struct Published {
     pub pem_ross_pair: RossPair,
     /// Selection rules for the paper's set, derived from [Parker 2000] and [Parker & Lin 2004].
     pub selection: Selection,
+    /// Modal solutions of axisymmetric bodies for the ring finite elements.
+    pub ring_fe: Vec<RingFeValue>,
+}
+
+/// One reference number of the ring finite elements.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RingFeValue {
+    /// The body (`annular-plate-clamped-free`, `clamped-cylinder`, `thick-ring-3d`).
+    pub case: String,
+    /// The quantity, unit suffix included (`fundamental_n2_hz`, `lambda2_b0.3_n1`).
+    pub quantity: String,
+    /// The value.
+    pub value: f64,
+    /// Source (and `derived` for a computed value).
+    pub source: String,
+}
+
+impl Published {
+    /// The ring-FE reference value `quantity` of `case`, if present.
+    pub fn ring_fe_value(&self, case: &str, quantity: &str) -> Option<f64> {
+        self.ring_fe
+            .iter()
+            .find(|v| v.case == case && v.quantity == quantity)
+            .map(|v| v.value)
+    }
 }
 
 /// Parse a reference file.

@@ -1,0 +1,193 @@
+//! Ring FE benchmark (harness = false): the modal analysis of an L-ring section like the
+//! paper's (rim 25 mm × 88 mm at r = 0.295–0.320 m, an axial web 10 mm × 50 mm and a radial
+//! flange 40 mm × 12 mm bolted on its face), harmonics 0..=10, default refinement, and the
+//! convergence of its frequencies below 3 kHz on meshes of 2, 1, ½ and ¼ times the default
+//! element size (deviations from the finest).
+//!
+//! `cargo bench --bench ring_fe` (a few seconds) or `cargo bench --bench ring_fe -- --quick`
+//! (CI). An optional further argument filters: `analyse` or `convergence`. One thread; the
+//! median, minimum and maximum per analysis over the batches are printed; compare figures from
+//! one invocation only (the machine is shared). Figures go to docs/PERFORMANCE.md, the
+//! convergence table to docs/RING.md.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use gearsweep::model::ring_fe::section::{Block, Clamp, Section};
+use gearsweep::model::ring_fe::{Elastic, FeModes, FeOptions, ModeClass, Point, analyse};
+
+/// The L-ring section, metres.
+fn l_ring() -> Section {
+    let b = |r_in_m, r_out_m, z_min_m, z_max_m| Block {
+        r_in_m,
+        r_out_m,
+        z_min_m,
+        z_max_m,
+    };
+    Section {
+        blocks: vec![
+            b(0.295, 0.320, 0.0, 0.088),
+            b(0.310, 0.320, 0.088, 0.126),
+            b(0.310, 0.360, 0.126, 0.138),
+        ],
+        clamps: vec![Clamp::AxialFace {
+            z_m: 0.138,
+            r_min_m: 0.320,
+            r_max_m: 0.360,
+        }],
+    }
+}
+
+const STEEL: Elastic = Elastic {
+    youngs_pa: 210e9,
+    poisson: 0.3,
+    density_kg_m3: 7850.0,
+};
+
+/// Mesh circle (pitch radius of the paper's ring, face-width centre) and rim probe.
+const PROBES: [Point; 2] = [
+    Point {
+        r_m: 0.3078,
+        z_m: 0.044,
+    },
+    Point {
+        r_m: 0.320,
+        z_m: 0.044,
+    },
+];
+
+fn run(opts: &FeOptions) -> FeModes {
+    analyse(&l_ring(), &STEEL, opts, &PROBES).expect("L-ring analysis")
+}
+
+/// Time the default analysis; print median / min / max.
+fn bench_analyse(budget: Duration) {
+    let opts = FeOptions::default();
+    let modes = run(&opts);
+    println!(
+        "L-ring: {} elements, {} DOF per harmonic, {} modes (harmonics 0..={})",
+        modes.elements,
+        modes.dof,
+        modes.modes.len(),
+        opts.harmonic_max
+    );
+    let mut per = Vec::new();
+    let start = Instant::now();
+    while start.elapsed() < budget || per.len() < 3 {
+        let t = Instant::now();
+        black_box(run(black_box(&opts)));
+        per.push(t.elapsed().as_secs_f64());
+    }
+    per.sort_by(f64::total_cmp);
+    println!(
+        "{:<44} {:>10.3} ms  (min {:.3}, max {:.3}; {} runs)",
+        "ring_fe analyse L-ring m 0..=10 (default)",
+        per[per.len() / 2] * 1e3,
+        per[0] * 1e3,
+        per[per.len() - 1] * 1e3,
+        per.len()
+    );
+}
+
+/// Frequencies below 3 kHz on meshes of 2, 1, ½ and ¼ times the default element size, with
+/// the deviation of each from the finest.
+fn convergence() {
+    let base = FeOptions::default();
+    let sizes = [1.0, 0.5, 0.25, 0.125].map(|f| base.element_size_m * 2.0 * f);
+    let runs: Vec<FeModes> = sizes
+        .iter()
+        .map(|&h| {
+            run(&FeOptions {
+                element_size_m: h,
+                ..base
+            })
+        })
+        .collect();
+    let finest = runs.last().expect("runs");
+    let header: Vec<String> = sizes
+        .iter()
+        .map(|h| format!("h = {:.3} mm", h * 1e3))
+        .collect();
+    println!("| mode | {} |", header.join(" | "));
+    let mut worst = vec![0.0_f64; sizes.len()];
+    let wanted = finest.modes.iter().filter(|m| {
+        m.freq_hz < 3000.0 && m.family != gearsweep::model::ring_fe::Family::Antisymmetric
+    });
+    for (k, fm) in wanted.enumerate() {
+        let cells: Vec<String> = runs
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let same = r
+                    .modes
+                    .iter()
+                    .filter(|x| x.harmonic == fm.harmonic && x.family == fm.family)
+                    .nth(rank(finest, fm));
+                same.map_or("-".into(), |x| {
+                    let dev = 100.0 * (x.freq_hz / fm.freq_hz - 1.0);
+                    worst[i] = worst[i].max(dev.abs());
+                    format!("{:.1} ({dev:+.2} %)", x.freq_hz)
+                })
+            })
+            .collect();
+        let class = match fm.class {
+            ModeClass::NodalDiameter => "ND",
+            ModeClass::NodalCircle => "NC",
+            ModeClass::Coupling => "coupling",
+            ModeClass::Torsion => "torsion",
+            ModeClass::Breathing => "breathing",
+            ModeClass::RigidBody => "rigid",
+            _ => "other",
+        };
+        println!(
+            "| {} m={} {class} | {} |",
+            k + 1,
+            fm.harmonic,
+            cells.join(" | ")
+        );
+    }
+    let w: Vec<String> = worst.iter().map(|x| format!("{x:.2} %")).collect();
+    println!("| worst | {} |", w.join(" | "));
+    for (h, r) in sizes.iter().zip(&runs) {
+        println!(
+            "h = {:.3} mm: {} elements, {} DOF",
+            h * 1e3,
+            r.elements,
+            r.dof
+        );
+    }
+}
+
+/// Rank of `m` among the modes of its harmonic and family in `modes`.
+fn rank(modes: &FeModes, m: &gearsweep::model::ring_fe::FeMode) -> usize {
+    modes
+        .modes
+        .iter()
+        .filter(|x| x.harmonic == m.harmonic && x.family == m.family)
+        .position(|x| std::ptr::eq(x, m))
+        .expect("mode of the set")
+}
+
+fn main() {
+    let mut quick = false;
+    let mut filter = None;
+    for a in std::env::args().skip(1) {
+        match a.as_str() {
+            "--quick" => quick = true,
+            s if s.starts_with("--") => {}
+            s => filter = Some(s.to_string()),
+        }
+    }
+    let budget = Duration::from_millis(if quick { 300 } else { 3000 });
+    println!(
+        "ring_fe benches ({}; one thread)",
+        if quick { "--quick" } else { "full" }
+    );
+    let on = |name: &str| filter.as_deref().is_none_or(|f| name.contains(f));
+    if on("analyse") {
+        bench_analyse(budget);
+    }
+    if on("convergence") && !quick {
+        convergence();
+    }
+}

@@ -1,0 +1,173 @@
+//! Assembly of the global stiffness and mass matrices of one harmonic into symmetric band
+//! storage, with the clamped DOF and the DOF of the other set removed.
+//!
+//! For m ≥ 1 every node carries (U, W, V). For m = 0 the problem splits exactly: (U, W) give
+//! the radial–axial set, V alone the torsional set; each is assembled on its own.
+
+use super::element::{self, NODES};
+use super::mesh::Mesh;
+use std::f64::consts::PI;
+
+/// Symmetric matrix in lower band storage: entry (i, j), j ≤ i, i − j ≤ `bw`, at
+/// `data[i * (bw + 1) + bw − (i − j)]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Band {
+    /// Order.
+    pub n: usize,
+    /// Half-bandwidth.
+    pub bw: usize,
+    /// Rows of the lower band.
+    pub data: Vec<f64>,
+}
+
+impl Band {
+    /// Zero matrix of order `n`, half-bandwidth `bw`.
+    pub fn zeros(n: usize, bw: usize) -> Self {
+        Self {
+            n,
+            bw,
+            data: vec![0.0; n * (bw + 1)],
+        }
+    }
+
+    /// Index of (i, j) with j ≤ i ≤ j + bw.
+    #[inline]
+    pub fn at(&self, i: usize, j: usize) -> usize {
+        i * (self.bw + 1) + self.bw - (i - j)
+    }
+
+    /// Entry (i, j) of the symmetric matrix (zero outside the band).
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (i, j) = if i >= j { (i, j) } else { (j, i) };
+        if i - j > self.bw {
+            0.0
+        } else {
+            self.data[self.at(i, j)]
+        }
+    }
+
+    /// y = A x.
+    pub fn mul(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..self.n {
+            let j0 = i.saturating_sub(self.bw);
+            let row = &self.data[self.at(i, j0)..=self.at(i, i)];
+            let mut acc = row[row.len() - 1] * x[i];
+            for (k, &a) in row[..row.len() - 1].iter().enumerate() {
+                acc += a * x[j0 + k];
+                y[j0 + k] += a * x[i];
+            }
+            y[i] += acc;
+        }
+    }
+}
+
+/// Which DOF one eigenproblem carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Set {
+    /// (U, W, V) for a harmonic m ≥ 1 (the symmetric set).
+    Full,
+    /// (U, W) at m = 0.
+    RadialAxial,
+    /// V at m = 0.
+    Torsional,
+}
+
+impl Set {
+    /// Whether component c (0 = U, 1 = W, 2 = V) is carried.
+    pub fn carries(self, c: usize) -> bool {
+        match self {
+            Self::Full => true,
+            Self::RadialAxial => c < 2,
+            Self::Torsional => c == 2,
+        }
+    }
+}
+
+/// The circumferential factor c_m = ∫₀^{2π} cos² mθ dθ: 2π for m = 0, π otherwise.
+pub fn c_m(m: u32) -> f64 {
+    if m == 0 { 2.0 * PI } else { PI }
+}
+
+/// Free-DOF numbering: `map[3 node + c]` is the equation of component c of the node.
+pub fn dof_map(mesh: &Mesh, set: Set) -> (Vec<Option<usize>>, usize) {
+    let mut fixed = vec![false; mesh.nodes.len()];
+    for &i in &mesh.clamped {
+        fixed[i] = true;
+    }
+    let mut map = vec![None; 3 * mesh.nodes.len()];
+    let mut n = 0;
+    for (node, &f) in fixed.iter().enumerate() {
+        for c in 0..3 {
+            if !f && set.carries(c) {
+                map[3 * node + c] = Some(n);
+                n += 1;
+            }
+        }
+    }
+    (map, n)
+}
+
+/// Global K and M of harmonic `m` (with c_m) on the equations of `map` (`n` of them).
+pub fn assemble(
+    mesh: &Mesh,
+    m: u32,
+    d: &nalgebra::SMatrix<f64, 6, 6>,
+    density_kg_m3: f64,
+    map: &[Option<usize>],
+    n: usize,
+) -> (Band, Band) {
+    let eq = |nodes: &[usize; NODES], l: usize| map[3 * nodes[l / 3] + l % 3];
+    let mut bw = 0;
+    for (_, nodes) in &mesh.elements {
+        let e: Vec<usize> = (0..element::DOF).filter_map(|l| eq(nodes, l)).collect();
+        if let (Some(lo), Some(hi)) = (e.iter().min(), e.iter().max()) {
+            bw = bw.max(hi - lo);
+        }
+    }
+    let (mut kb, mut mb) = (Band::zeros(n, bw), Band::zeros(n, bw));
+    let c = c_m(m);
+    for (rect, nodes) in &mesh.elements {
+        let (ke, me) = element::matrices(rect, m, d, density_kg_m3);
+        for a in 0..element::DOF {
+            let Some(i) = eq(nodes, a) else { continue };
+            for b in 0..element::DOF {
+                let Some(j) = eq(nodes, b) else { continue };
+                if j > i {
+                    continue;
+                }
+                let at = kb.at(i, j);
+                kb.data[at] += c * ke[(a, b)];
+                if a % 3 == b % 3 {
+                    mb.data[at] += c * me[(a / 3, b / 3)];
+                }
+            }
+        }
+    }
+    (kb, mb)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The band product equals the dense product of the same symmetric matrix.
+    #[test]
+    fn band_product_is_the_dense_product() {
+        let (n, bw) = (7, 2);
+        let mut a = Band::zeros(n, bw);
+        for i in 0..n {
+            for j in i.saturating_sub(bw)..=i {
+                let at = a.at(i, j);
+                a.data[at] = (1 + i * 3 + j) as f64;
+            }
+        }
+        let x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let mut y = vec![0.0; n];
+        a.mul(&x, &mut y);
+        for i in 0..n {
+            let dense: f64 = (0..n).map(|j| a.get(i, j) * x[j]).sum();
+            assert!((y[i] - dense).abs() < 1e-12);
+        }
+    }
+}
