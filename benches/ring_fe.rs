@@ -1,8 +1,8 @@
 //! Ring FE benchmark (harness = false): the modal analysis of an L-ring section like the
-//! paper's (rim 25 mm × 88 mm at r = 0.295–0.320 m, an axial web 10 mm × 50 mm and a radial
-//! flange 40 mm × 12 mm bolted on its face), harmonics 0..=10, default refinement, and the
-//! convergence of its frequencies below 3 kHz on meshes of 2, 1, ½ and ¼ times the default
-//! element size (deviations from the finest).
+//! paper's (rim 25 mm × 88 mm at r = 0.295–0.320 m, an axial web 10 mm × 38 mm and a radial
+//! flange 50 mm × 12 mm, clamped on its face outside the web), harmonics 0..=10, default
+//! refinement, and the convergence of its frequencies below 3 kHz on meshes of 2, 1, ½ and ¼
+//! times the default element size (deviations from the finest).
 //!
 //! `cargo bench --bench ring_fe` (a few seconds) or `cargo bench --bench ring_fe -- --quick`
 //! (CI). An optional further argument filters: `analyse` or `convergence`. One thread; the
@@ -137,7 +137,6 @@ fn convergence() {
             ModeClass::Torsion => "torsion",
             ModeClass::Breathing => "breathing",
             ModeClass::RigidBody => "rigid",
-            _ => "other",
         };
         println!(
             "| {} m={} {class} | {} |",

@@ -536,6 +536,7 @@ mod tests {
             &p.selection.moving_load_3nd.source,
         ];
         sources.extend(p.paper.geometry.iter().map(|g| g.source.as_str()));
+        sources.extend(p.ring_fe.iter().map(|v| v.source.as_str()));
         for s in sources {
             let keys: Vec<&str> = s
                 .split('[')

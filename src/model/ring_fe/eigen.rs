@@ -3,9 +3,10 @@
 //! Subspace iteration with Rayleigh–Ritz (Bathe & Wilson, *Numerical Methods in Finite Element
 //! Analysis*, 1976): p = max(2k, k + 8) vectors are iterated with (K + sM)⁻¹ M (band Cholesky,
 //! O(n b²) once), M-orthonormalised and projected; the p × p projected problem is solved by
-//! faer's self-adjoint eigen-solver. The shift s = 10⁻⁶ max_i K_ii / M_ii makes K + sM
-//! positive definite for a free body (rigid motions have λ = 0) while keeping its condition
-//! number near 10⁶ of the element-level ratio. Iteration stops when each of the k wanted
+//! faer's self-adjoint eigen-solver. K is factored as it is when the body is clamped; for a
+//! free body at m ≤ 1 (rigid motions, λ = 0) the shift s = 10⁻⁶ max_i K_ii / M_ii makes
+//! K + sM positive definite with a condition number near 10⁶ (a free body whose elastic λ lie
+//! far below s converges slowly and may end in [`EigenError::NoConvergence`]). Iteration stops when each of the k wanted
 //! eigenvalues changes by less than [`RTOL`] of the largest wanted one in one step. Problems of at most
 //! [`DENSE_MAX`] equations are solved densely (Cholesky of M, self-adjoint eigen of L⁻¹KL⁻ᵀ).
 
@@ -14,9 +15,9 @@ use faer::{Mat, Par, Side};
 use super::assemble::Band;
 
 /// Change of each wanted (shifted) eigenvalue between two iterations, relative to the largest
-/// wanted one, that counts as converged: 10⁻¹⁰ is above the round-off of the Rayleigh quotient
-/// (≈ 10⁻¹⁶ of the element-level ratio, 10⁻¹² of a ring's frequencies); the eigenvectors then
-/// hold about 5 digits.
+/// wanted one, that counts as converged, on top of a round-off floor of 100 ε max K_ii/M_ii:
+/// 10⁻¹⁰ is above the round-off of the Rayleigh quotient of a ring's modes; the eigenvectors
+/// then hold about 5 digits.
 pub const RTOL: f64 = 1e-10;
 /// Iterations before [`EigenError::NoConvergence`].
 pub const MAX_ITER: usize = 500;
@@ -130,8 +131,27 @@ fn m_orthonormalise(m: &Band, x: &mut [Vec<f64>], seed: &mut u64) {
     }
 }
 
-/// The `count` lowest eigenpairs (λ ascending, φ with φᵀ M φ = 1).
-pub fn lowest(k: &Band, m: &Band, count: usize) -> Result<(Vec<f64>, Vec<Vec<f64>>), EigenError> {
+/// The `count` lowest eigenpairs (λ ascending, φ with φᵀ M φ = 1). `singular`: K may be
+/// singular (a free body at m ≤ 1), so iterate with K + sM instead of K.
+pub fn lowest(
+    k: &Band,
+    m: &Band,
+    count: usize,
+    singular: bool,
+) -> Result<(Vec<f64>, Vec<Vec<f64>>), EigenError> {
+    lowest_from(k, m, count, singular, &mut Vec::new())
+}
+
+/// [`lowest`] started from the subspace `start` when it holds p vectors of order n (the
+/// converged subspace of a neighbouring harmonic on the same equations converges in a few
+/// iterations), else from pseudo-random vectors; `start` is left holding the final p vectors.
+pub fn lowest_from(
+    k: &Band,
+    m: &Band,
+    count: usize,
+    singular: bool,
+    start: &mut Vec<Vec<f64>>,
+) -> Result<(Vec<f64>, Vec<Vec<f64>>), EigenError> {
     let n = k.n;
     let count = count.min(n);
     if n <= DENSE_MAX {
@@ -142,7 +162,7 @@ pub fn lowest(k: &Band, m: &Band, count: usize) -> Result<(Vec<f64>, Vec<Vec<f64
     let ratio = (0..n)
         .map(|i| k.get(i, i) / m.get(i, i))
         .fold(0.0_f64, f64::max);
-    let shift = 1e-6 * ratio;
+    let shift = if singular { 1e-6 * ratio } else { 0.0 };
     let mut a = k.clone();
     a.data
         .iter_mut()
@@ -151,7 +171,11 @@ pub fn lowest(k: &Band, m: &Band, count: usize) -> Result<(Vec<f64>, Vec<Vec<f64
     let shifted = a.clone();
     cholesky(&mut a)?;
     let mut seed = 1u64;
-    let mut x: Vec<Vec<f64>> = (0..p as u64).map(|s| start_vector(n, s + 1000)).collect();
+    let mut x: Vec<Vec<f64>> = if start.len() == p && start.iter().all(|v| v.len() == n) {
+        std::mem::take(start)
+    } else {
+        (0..p as u64).map(|s| start_vector(n, s + 1000)).collect()
+    };
     let mut prev = vec![f64::INFINITY; p];
     let mut y = vec![0.0; n];
     for _ in 0..MAX_ITER {
@@ -185,11 +209,17 @@ pub fn lowest(k: &Band, m: &Band, count: usize) -> Result<(Vec<f64>, Vec<Vec<f64
                 v
             })
             .collect();
-        let top = mu[count - 1].abs();
-        let done = (0..count).all(|i| (mu[i] - prev[i]).abs() <= RTOL * top);
+        // Measured against the unshifted top eigenvalue, so a shift far above the wanted
+        // eigenvalues cannot stop the iteration early.
+        // Floor: the round-off of a Rayleigh quotient, about ε max K_ii/M_ii (thin plates
+        // have λ far below the element ratio, where 10⁻¹⁰ of λ is below round-off).
+        let floor = 100.0 * f64::EPSILON * ratio;
+        let top = (mu[count - 1] - shift).abs().max(f64::MIN_POSITIVE);
+        let done = (0..count).all(|i| (mu[i] - prev[i]).abs() <= RTOL * top + floor);
         prev = mu;
         if done {
             let lambdas = prev[..count].iter().map(|u| u - shift).collect();
+            start.clone_from(&x);
             x.truncate(count);
             return Ok((lambdas, x));
         }
@@ -273,7 +303,7 @@ mod tests {
             }
         });
         let (ld, _) = dense(&k, &m).unwrap();
-        let (ls, vs) = lowest(&k, &m, 10).unwrap();
+        let (ls, vs) = lowest(&k, &m, 10, true).unwrap();
         for i in 0..10 {
             assert!(
                 (ls[i] - ld[i]).abs() < 1e-9 * ld[9],

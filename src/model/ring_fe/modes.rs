@@ -24,9 +24,6 @@ use std::f64::consts::PI;
 /// |U| at the mesh circle relative to the largest nodal amplitude below which a mode is
 /// taken as not radial there.
 pub const RADIAL_NEGLIGIBLE: f64 = 1e-6;
-/// ω² below this fraction of the largest element ratio K_ii/M_ii is a rigid-body motion (the
-/// eigen-solver's shift is 10⁻⁶ of it; round-off leaves rigid modes near 10⁻¹⁶ of it).
-pub const RIGID_RATIO: f64 = 1e-10;
 
 /// Which circumferential set a mode belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
@@ -44,7 +41,7 @@ pub enum Family {
 
 /// Class of a mode by shape, from its kinetic-energy split (e_r, e_θ, e_z).
 ///
-/// Rule: a rigid-body motion (ω² below [`RIGID_RATIO`] of the element scale) is
+/// Rule: a rigid-body motion (the lowest [`rigid_count`] eigenpairs of a free body's set) is
 /// [`RigidBody`](Self::RigidBody); at m = 0 the torsional set is
 /// [`Torsion`](Self::Torsion) and the radial–axial set [`NodalCircle`](Self::NodalCircle) when
 /// e_z ≥ ½, else [`Breathing`](Self::Breathing); at m ≥ 1 a mode is
@@ -156,6 +153,18 @@ pub struct FeModes {
     pub nodes: Vec<(f64, f64)>,
 }
 
+/// Rigid-body motions per set of harmonic `m`: none once anything is clamped (a clamped
+/// circle fixes every rigid motion); for a free body 1 per set at m = 0 (axial translation,
+/// spin), 2 at m = 1 (translation, tilt) and none above. The lowest that many eigenpairs of
+/// the set are these motions (λ = 0 up to round-off).
+pub fn rigid_count(mesh: &Mesh, m: u32) -> usize {
+    match (mesh.clamped.is_empty(), m) {
+        (true, 0) => 1,
+        (true, 1) => 2,
+        _ => 0,
+    }
+}
+
 /// Element and natural coordinates holding `p`, if any.
 fn locate(mesh: &Mesh, p: &Point) -> Option<(usize, f64, f64)> {
     let tol = 1e-9;
@@ -184,6 +193,8 @@ pub fn solve_all(
     let d = element::elasticity(mat.youngs_pa, mat.poisson);
     let mut modes = Vec::new();
     let mut dof = 0;
+    // The converged subspace of harmonic m starts harmonic m + 1 (same equations for m ≥ 1).
+    let mut warm = Vec::new();
     for m in 0..=opts.harmonic_max {
         let sets: &[Set] = if m == 0 {
             &[Set::RadialAxial, Set::Torsional]
@@ -197,17 +208,20 @@ pub fn solve_all(
                 continue;
             }
             let (k, mm) = assemble::assemble(mesh, m, &d, mat.density_kg_m3, &map, n);
-            let scale = (0..n)
-                .map(|i| k.get(i, i) / mm.get(i, i))
-                .fold(0.0_f64, f64::max);
+            let rigid = rigid_count(mesh, m);
+            let start = if set == Set::Full {
+                &mut warm
+            } else {
+                &mut Vec::new()
+            };
             let (lambdas, vecs) =
-                eigen::lowest(&k, &mm, opts.modes_per_harmonic).map_err(|source| {
-                    RingFeError::Eigen {
+                eigen::lowest_from(&k, &mm, opts.modes_per_harmonic, rigid > 0, start).map_err(
+                    |source| RingFeError::Eigen {
                         harmonic: m,
                         source,
-                    }
-                })?;
-            for (lam, v) in lambdas.into_iter().zip(vecs) {
+                    },
+                )?;
+            for (rank, (lam, v)) in lambdas.into_iter().zip(vecs).enumerate() {
                 let ctx = Ctx {
                     mesh,
                     mat,
@@ -215,7 +229,7 @@ pub fn solve_all(
                     set,
                     located: &located,
                 };
-                let mode = ctx.mode(lam, &v, &map, lam < RIGID_RATIO * scale);
+                let mode = ctx.mode(lam, &v, &map, rank < rigid);
                 if set == Set::Full {
                     let mut twin = mode.clone();
                     twin.family = Family::Antisymmetric;
