@@ -22,6 +22,7 @@ mod modes;
 mod plan;
 mod report;
 mod resonances;
+mod ring;
 mod simulate;
 mod slurm;
 mod status;
@@ -54,6 +55,9 @@ enum Command {
     /// Resonance map: sun speeds where ring modes and lumped modes meet mesh harmonics,
     /// with the selection rules (docs/RING.md).
     Resonances(resonances::ResonancesArgs),
+    /// The ring body: its section from `[ring.structure]` and the ring modes its
+    /// `ring.source` gives, in the columns of the ring-modes table (docs/RING.md).
+    Ring(ring::RingArgs),
     /// One coupled run of a system: metrics of its steady window.
     Simulate(simulate::SimulateArgs),
     /// Write an sbatch array script that runs the shards of a sweep on a Slurm cluster.
@@ -129,6 +133,7 @@ pub fn main() -> ExitCode {
         Command::Info(a) => info::run(&a),
         Command::Modes(a) => modes::run(&a),
         Command::Resonances(a) => resonances::run(&a),
+        Command::Ring(a) => ring::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Slurm(a) => slurm::run(&a),
         Command::K8s(a) => k8s::run(&a),

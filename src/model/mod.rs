@@ -9,11 +9,13 @@
 //! 2. `geometry` (involute relations), `stiffness` (ISO 6336-1 method B, `MeshCycle`);
 //! 3. `material`, `ring_fe` (the ring body's section and its finite elements), `excitation`,
 //!    `mesh_table`;
-//! 4. `gearset` (uses `geometry`, `stiffness`);
+//! 4. `gearset` (uses `geometry`, `stiffness`), `ring_structure` (the `[ring.structure]`
+//!    keys validated into a `ring_fe` section; uses `gearset`, `ring_fe`), `frd` (CalculiX
+//!    modal results on the mesh circle; uses `gearset`, `ring_structure`);
 //! 5. `planets`, `operating`, `lumped_params` (use `gearset`; `lumped_params` also
 //!    `material`);
 //! 6. `lumped` (the Lin & Parker matrices, from `lumped_params`), `ring` (uses `excitation`,
-//!    `gearset`, `material`), `mesh_stiffness` (uses `gearset`, `lumped_params`,
+//!    `gearset`, `material`, `ring_structure`, `frd`), `mesh_stiffness` (uses `gearset`, `lumped_params`,
 //!    `mesh_table`);
 //! 7. `system`, the top: the validating constructor over all of the above;
 //! 8. `pem` (potential energy method, fed from a `System`) and `samples` (canonical systems).
@@ -22,6 +24,7 @@ pub mod check;
 pub mod csv;
 pub mod defaults;
 pub mod excitation;
+pub mod frd;
 pub mod gearset;
 pub mod geometry;
 pub mod lumped;
@@ -36,12 +39,13 @@ pub mod raw;
 pub mod reference;
 pub mod ring;
 pub mod ring_fe;
+pub mod ring_structure;
 pub mod samples;
 pub mod stiffness;
 pub mod system;
 
 /// The model's modules in the order of the list above: each may import only those before it.
-pub const MODULE_ORDER: [&str; 20] = [
+pub const MODULE_ORDER: [&str; 22] = [
     "csv",
     "raw",
     "defaults",
@@ -53,6 +57,8 @@ pub const MODULE_ORDER: [&str; 20] = [
     "excitation",
     "mesh_table",
     "gearset",
+    "ring_structure",
+    "frd",
     "planets",
     "operating",
     "lumped_params",
@@ -69,7 +75,7 @@ mod tests {
     use super::MODULE_ORDER;
 
     /// Source of each model module, in [`MODULE_ORDER`].
-    const SOURCES: [&str; 20] = [
+    const SOURCES: [&str; 22] = [
         include_str!("csv.rs"),
         include_str!("raw.rs"),
         include_str!("defaults.rs"),
@@ -81,6 +87,8 @@ mod tests {
         include_str!("excitation.rs"),
         include_str!("mesh_table.rs"),
         include_str!("gearset.rs"),
+        include_str!("ring_structure.rs"),
+        include_str!("frd.rs"),
         include_str!("planets.rs"),
         include_str!("operating.rs"),
         include_str!("lumped_params.rs"),

@@ -65,8 +65,9 @@ pub struct RawRing {
     /// `"rigid"` (default) or `"modal"`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model: Option<RingModelKind>,
-    /// Where the modes come from: `"table"` (default; `modes_file`) or `"analytic"` (thin ring
-    /// on an elastic foundation from the rim geometry).
+    /// Where the modes come from: `"table"` (default; `modes_file`), `"analytic"` (thin ring
+    /// on an elastic foundation from the rim geometry), `"structure"` (built-in finite elements
+    /// of `[ring.structure]`) or `"calculix"` (a CalculiX `.frd` named by `modes_file`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub source: Option<RingSource>,
     /// Modal table (CSV, `schemas/ring-modes.v1.json`), relative to the system file.
@@ -88,6 +89,136 @@ pub struct RawRing {
     /// Multiply every modal stiffness by this factor (> 0; a stiffening study). Default 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness_scale: Option<f64>,
+    /// The ring body's cross-section (rim, axial web, radial flange, clamp), for
+    /// `source = "structure"` (built-in finite elements) and `gearsweep ring`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub structure: Option<RawRingStructure>,
+    /// How a CalculiX result file (`source = "calculix"`, `modes_file` = the `.frd`) is read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub calculix: Option<RawCalculix>,
+}
+
+/// The ring body's r–z cross-section (`docs/RING.md`, "Ring structure"). z runs along the gear
+/// axis from the rim's plain side face (z = 0) towards the web; the rim spans
+/// z = 0..`rim_width_mm`, the mesh circle sits at the rim's mid-width. Every length is a plain
+/// key, so each can be a sweep axis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRingStructure {
+    /// Radial thickness of the rim in mm (> 0), outward from the rim's inner diameter.
+    pub rim_thickness_mm: f64,
+    /// Axial width of the rim in mm (> 0). Default: `gears.face_width_mm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rim_width_mm: Option<f64>,
+    /// Inner diameter of the rim in mm, at or above the ring gear's root circle (the rim must
+    /// not cut into the teeth). Default: the ring's root diameter (required without `[gears]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rim_inner_diameter_mm: Option<f64>,
+    /// Radial thickness in mm (≥ 0) of a solid layer inward of the rim's inner diameter that
+    /// stands for the teeth (their mass and some stiffness), at most the tooth depth
+    /// (addendum + dedendum). Default 0: the teeth are ignored (docs/RING.md says why).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teeth_layer_mm: Option<f64>,
+    /// The L's axial leg: a cylindrical web on the rim's side face z = `rim_width_mm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub web: Option<RawRingWeb>,
+    /// The L's radial leg: a flange outward from the web's (or, without a web, the rim's)
+    /// outer surface.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flange: Option<RawRingFlange>,
+    /// Where the body is held (required: a free body is no ring gear mount).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clamp: Option<RawRingClamp>,
+}
+
+/// The axial cylindrical web of an L-shaped ring body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRingWeb {
+    /// Radial wall thickness in mm (> 0).
+    pub thickness_mm: f64,
+    /// Axial length in mm (> 0), from the rim's side face z = `rim_width_mm`.
+    pub length_mm: f64,
+    /// Radial distance in mm (≥ 0) from the rim's outer surface in to the web's outer surface
+    /// (0: flush with the rim). The web must stand on the rim's side face. Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inset_mm: Option<f64>,
+}
+
+/// The radial flange of an L-shaped ring body, outward from the leg it stands on.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRingFlange {
+    /// Axial thickness in mm (> 0).
+    pub thickness_mm: f64,
+    /// Radial length in mm (> 0), outward from the outer surface of the web (or rim).
+    pub length_mm: f64,
+    /// Axial distance in mm (≥ 0) from the far end of the web (or rim) back to the flange's
+    /// far face (0: flush with the end). Default 0.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub position_mm: Option<f64>,
+}
+
+/// The clamp of the ring body: u_r = u_θ = u_z = 0 on a face, or on one circle of a face.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawRingClamp {
+    /// Which face is held: `"flange"` (the flange's far face, bolted to the housing),
+    /// `"web-end"` (the web's end face), `"rim-outer"` (the rim's outer cylinder, seated in a
+    /// bore) or `"rim-side"` (the rim's plain side face z = 0).
+    pub face: RingClampFace,
+    /// Clamp only the circle of this diameter in mm on an axial face (a bolt circle; must lie
+    /// on the face). Default: the whole face.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub circle_diameter_mm: Option<f64>,
+}
+
+/// A face of the ring body a clamp can hold.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum RingClampFace {
+    /// The flange's far axial face.
+    Flange,
+    /// The web's end face.
+    WebEnd,
+    /// The rim's outer cylindrical face.
+    RimOuter,
+    /// The rim's plain side face z = 0.
+    RimSide,
+}
+
+/// Reading a CalculiX modal result (`.frd`, ASCII) as ring modes. The model's gear axis is its
+/// z axis through the origin; θ is measured from its +x axis towards +y.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawCalculix {
+    /// Radius of the mesh circle in the model's length unit converted to mm (> 0): the nodes
+    /// whose displacements the coupled model takes. Default: the ring's root radius.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_circle_radius_mm: Option<f64>,
+    /// Axial position of the mesh circle in mm. Default: half the rim width from
+    /// `[ring.structure]`, else half of `gears.face_width_mm`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mesh_circle_z_mm: Option<f64>,
+    /// Nodes within this distance in mm (> 0) of the mesh circle are on it. Default 0.5.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance_mm: Option<f64>,
+    /// Units of the CalculiX model: `"si"` (m, kg, s; default) or `"mm-t-s"` (mm, tonne, s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub units: Option<CalculixUnits>,
+    /// Modes above this frequency in Hz are left out (> 0). Default: none left out.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_frequency_hz: Option<f64>,
+}
+
+/// Unit system of a CalculiX model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum CalculixUnits {
+    /// m, kg, s, N.
+    Si,
+    /// mm, tonne, s, N.
+    MmTS,
 }
 
 /// Ring model.
@@ -108,6 +239,10 @@ pub enum RingSource {
     Table,
     /// Analytic thin ring on an elastic foundation.
     Analytic,
+    /// Built-in finite elements of `[ring.structure]`.
+    Structure,
+    /// A CalculiX modal result (`modes_file` = the `.frd`), read as in `[ring.calculix]`.
+    Calculix,
 }
 
 /// Eccentricity (run-out) of one body: amplitude and angular position at t = 0.

@@ -20,10 +20,12 @@
 use std::f64::consts::PI;
 
 use crate::model::excitation::RingSettings;
+use crate::model::frd::{self, CalculixSettings, CircleMode};
 use crate::model::gearset::GearSet;
 use crate::model::material::Material;
-use crate::model::raw::{RingModelKind, RingSource};
-use crate::source::SpecError;
+use crate::model::raw::{RawRing, RingModelKind, RingSource};
+use crate::model::ring_structure::RingStructure;
+use crate::source::{SourceMap, SpecError};
 
 /// Type of a ring mode (the paper's Table 3 classification).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
@@ -457,11 +459,196 @@ pub fn analytic_thin_ring(
     modes
 }
 
+/// The ring body's geometry as the system file gives it, validated with the system:
+/// `[ring.structure]` and `[ring.calculix]`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct RingBody {
+    /// The validated `[ring.structure]`, when given.
+    pub structure: Option<RingStructure>,
+    /// How a CalculiX `.frd` is read (`ring.source = "calculix"` only).
+    pub calculix: Option<CalculixSettings>,
+}
+
+impl RingBody {
+    /// Validate `[ring.structure]` and, for `ring.source = "calculix"`, `[ring.calculix]`,
+    /// against the gear set, naming the key of every broken rule.
+    pub fn from_raw(
+        map: &SourceMap,
+        raw: Option<&RawRing>,
+        gears: Option<&GearSet>,
+    ) -> Result<Self, SpecError> {
+        let Some(r) = raw else {
+            return Ok(Self::default());
+        };
+        let structure = r
+            .structure
+            .as_ref()
+            .map(|s| RingStructure::from_raw(map, s, gears))
+            .transpose()?;
+        if r.source == Some(RingSource::Structure) && structure.is_none() {
+            return Err(map.error(
+                "ring.source",
+                "source = \"structure\" needs a [ring.structure] table",
+            ));
+        }
+        let calculix = if r.source == Some(RingSource::Calculix) {
+            if r.modes_file.is_none() {
+                return Err(map.error(
+                    "ring.modes_file",
+                    "source = \"calculix\" needs modes_file (the CalculiX .frd)",
+                ));
+            }
+            let s = CalculixSettings::from_raw(map, r.calculix.as_ref(), gears, structure.as_ref());
+            Some(s?)
+        } else {
+            None
+        };
+        Ok(Self {
+            structure,
+            calculix,
+        })
+    }
+}
+
+/// Modes below this frequency (Hz) of an imported FE result are free-body motions (zero
+/// eigenvalues up to round-off) and are left out: the ring's rigid-body DOF carry them.
+pub const RIGID_BODY_HZ: f64 = 1.0;
+
+/// Relative frequency gap within which two modes of one harmonic m ≥ 1 are a doublet's twins
+/// (an axisymmetric model's twins agree to round-off; a coarse 3-D mesh splits them by far less
+/// than 1 %).
+pub const TWIN_GAP: f64 = 0.01;
+
+/// (cos part, sin part) of a circle mode of harmonic m ≥ 1 as the (R, T, Z) of the `cos` and
+/// the `sin` shape of the module's convention: u_r = C_r cos + S_r sin, u_θ = C_θ cos + S_θ
+/// sin gives cos part (C_r, S_θ, C_z) and sin part (S_r, −C_θ, S_z).
+fn twin_parts(c: &CircleMode) -> ([f64; 3], [f64; 3]) {
+    let [(cr, sr), (ct, st), (cz, sz)] = c.coefficients;
+    ([cr, st, cz], [sr, -ct, sz])
+}
+
+/// The (c₁, c₂) unit combination of a twin pair whose sin part is smallest (the smaller
+/// eigenvector of the 2×2 Gram matrix of the sin parts).
+fn cos_combination(b1: [f64; 3], b2: [f64; 3]) -> (f64, f64) {
+    let dot = |x: [f64; 3], y: [f64; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
+    let (g11, g12, g22) = (dot(b1, b1), dot(b1, b2), dot(b2, b2));
+    // Eigenvector of the smaller eigenvalue of [[g11, g12], [g12, g22]].
+    let half = 0.5 * (g11 - g22);
+    let lam = 0.5 * (g11 + g22) - (half * half + g12 * g12).sqrt();
+    let (x, y) = if g12.abs() > 1e-300 {
+        (g12, lam - g11)
+    } else if g11 <= g22 {
+        (1.0, 0.0)
+    } else {
+        (0.0, 1.0)
+    };
+    let n = x.hypot(y);
+    (x / n, y / n)
+}
+
+/// `c₁ x + c₂ y`.
+fn combine(c: (f64, f64), x: [f64; 3], y: [f64; 3]) -> [f64; 3] {
+    [0, 1, 2].map(|j| c.0 * x[j] + c.1 * y[j])
+}
+
+/// One imported mode of order `m` and orientation `o` with mesh-circle (R, T, Z) `shape`
+/// (m per unit modal coordinate of generalised mass `mass` kg), scaled so that the larger of
+/// R and T is +1 (the shape's largest displacement `max_disp` m when it hardly moves the mesh
+/// circle in-plane).
+fn imported(c: &CircleMode, m: u32, o: Orientation, shape: [f64; 3], damping: f64) -> RingMode {
+    let [r, t, _] = shape;
+    let mut s = if r.abs() >= t.abs() { r } else { t };
+    if s.abs() < 1e-6 * c.max_disp_m {
+        s = c.max_disp_m.max(f64::MIN_POSITIVE);
+    }
+    let twin = match (m, o) {
+        (0, _) => String::new(),
+        (_, Orientation::Cos) => "-a".to_string(),
+        (_, Orientation::Sin) => "-b".to_string(),
+    };
+    let kind = match m {
+        0 if c.energy_split[1] > 0.5 => RingModeType::Unclassified,
+        0 => RingModeType::NodalCircleUp,
+        _ if c.energy_split[2] > 0.5 => RingModeType::Coupling1,
+        _ => RingModeType::NodalDiameter,
+    };
+    RingMode {
+        label: format!("{m}ND{twin}-ccx{}", c.number),
+        frequency_hz: c.freq_hz,
+        damping_ratio: damping,
+        modal_mass: c.modal_mass_kg / (s * s),
+        order: m,
+        orientation: o,
+        radial: r / s,
+        tangential: t / s,
+        kind,
+    }
+}
+
+/// Ring modes from CalculiX modes seen on the mesh circle: free-body modes (below
+/// [`RIGID_BODY_HZ`]) left out; an m = 0 mode as it is; consecutive modes of one m ≥ 1 within
+/// [`TWIN_GAP`] a twin pair, recombined into the `cos` and `sin` shapes of the module's
+/// convention (the lower frequency to `cos`); a lone m ≥ 1 mode taken as the `cos` or `sin`
+/// shape that holds more of it. Every shape is scaled as [`imported`] says.
+pub fn modes_from_circle(circle: &[CircleMode], damping: f64) -> Vec<RingMode> {
+    let elastic: Vec<&CircleMode> = circle
+        .iter()
+        .filter(|c| c.freq_hz >= RIGID_BODY_HZ)
+        .collect();
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < elastic.len() {
+        let c = elastic[k];
+        let m = c.harmonic;
+        let (a1, b1) = twin_parts(c);
+        if m == 0 {
+            let [(cr, _), (ct, _), (cz, _)] = c.coefficients;
+            out.push(imported(c, 0, Orientation::Cos, [cr, ct, cz], damping));
+            k += 1;
+            continue;
+        }
+        let twin = elastic
+            .get(k + 1)
+            .filter(|d| d.harmonic == m && (d.freq_hz - c.freq_hz).abs() <= TWIN_GAP * c.freq_hz);
+        if let Some(d) = twin {
+            let (a2, b2) = twin_parts(d);
+            let cc = cos_combination(b1, b2);
+            let cs = (-cc.1, cc.0);
+            out.push(imported(
+                c,
+                m,
+                Orientation::Cos,
+                combine(cc, a1, a2),
+                damping,
+            ));
+            out.push(imported(
+                d,
+                m,
+                Orientation::Sin,
+                combine(cs, b1, b2),
+                damping,
+            ));
+            k += 2;
+            continue;
+        }
+        let norm = |x: [f64; 3]| x.iter().map(|v| v * v).sum::<f64>();
+        if norm(a1) >= norm(b1) {
+            out.push(imported(c, m, Orientation::Cos, a1, damping));
+        } else {
+            out.push(imported(c, m, Orientation::Sin, b1, damping));
+        }
+        k += 1;
+    }
+    out
+}
+
 /// What the ring model of a system is built from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RingInput<'a> {
     /// The validated `[ring]` settings.
     pub settings: &'a RingSettings,
+    /// The validated ring body geometry (`[ring.structure]`, `[ring.calculix]`).
+    pub body: &'a RingBody,
     /// The rim of the ring gear (`None` without gear geometry or with a rim of zero
     /// thickness): what the analytic ring needs.
     pub rim: Option<RimSection>,
@@ -475,10 +662,12 @@ pub struct RingInput<'a> {
 }
 
 impl<'a> RingInput<'a> {
-    /// The ring input of a system with `[ring]` settings `settings`, gear set `gears`,
+    /// The ring input of a system with `[ring]` settings `settings`, ring body `body`, gear
+    /// set `gears`,
     /// material `material`, lumped ring radius `lumped_ring_radius` (m) and name `name`.
     pub fn new(
         settings: &'a RingSettings,
+        body: &'a RingBody,
         gears: Option<&GearSet>,
         material: &'a Material,
         lumped_ring_radius: f64,
@@ -486,6 +675,7 @@ impl<'a> RingInput<'a> {
     ) -> Self {
         Self {
             settings,
+            body,
             rim: gears.and_then(RimSection::of),
             material,
             mesh_radius: gears.map_or(lumped_ring_radius, |g| g.ring.pitch),
@@ -513,18 +703,21 @@ pub fn load_modes(
     let s = input.settings;
     let (modes, source) = match (s.source, s.modes_file.as_deref()) {
         (RingSource::Table, Some(path)) => {
-            let text = read_file(path).map_err(|e| SpecError {
-                file: path.to_string(),
-                line: None,
-                key: String::new(),
-                rule: format!("cannot read the ring modes file: {e}"),
-            })?;
+            let text = read_named(path, read_file)?;
             (
                 parse_ring_modes(path, &text, s.damping_ratio)?,
                 format!("table {path}"),
             )
         }
-        (RingSource::Table, None) => return Ok(None),
+        (RingSource::Table | RingSource::Calculix, None) => return Ok(None),
+        (RingSource::Calculix, Some(path)) => {
+            let text = read_named(path, read_file)?;
+            (
+                calculix_modes(input, path, &text)?,
+                format!("calculix {path}"),
+            )
+        }
+        (RingSource::Structure, _) => (structure_modes(input)?, "ring structure FE".into()),
         (RingSource::Analytic, _) => {
             let rim = input.rim.ok_or_else(|| SpecError {
                 file: format!("system `{}`", input.system_name),
@@ -551,6 +744,49 @@ pub fn load_modes(
     }))
 }
 
+/// The text of the file `path` names, through `read_file`; an error names the file.
+fn read_named(
+    path: &str,
+    read_file: &dyn Fn(&str) -> Result<String, String>,
+) -> Result<String, SpecError> {
+    read_file(path).map_err(|e| SpecError {
+        file: path.to_string(),
+        line: None,
+        key: String::new(),
+        rule: format!("cannot read the ring modes file: {e}"),
+    })
+}
+
+/// The ring modes of the CalculiX result `text` (file `path`) as `[ring.calculix]` says to
+/// read it ([`modes_from_circle`]).
+pub fn calculix_modes(
+    input: &RingInput,
+    path: &str,
+    text: &str,
+) -> Result<Vec<RingMode>, SpecError> {
+    let settings = input.body.calculix.as_ref().ok_or_else(|| SpecError {
+        file: format!("system `{}`", input.system_name),
+        line: None,
+        key: "ring.source".to_string(),
+        rule: "source = \"calculix\" was not validated with its [ring.calculix] settings".into(),
+    })?;
+    let res = frd::parse_frd(path, text)?;
+    let circle = frd::circle_modes(path, &res, settings)?;
+    let modes = modes_from_circle(&circle, input.settings.damping_ratio);
+    if modes.is_empty() {
+        return Err(SpecError {
+            file: path.to_string(),
+            line: None,
+            key: String::new(),
+            rule: format!(
+                "no elastic mode (every mode below {RIGID_BODY_HZ} Hz or above \
+                 ring.calculix.max_frequency_hz)"
+            ),
+        });
+    }
+    Ok(modes)
+}
+
 /// The ring model a run uses: `None` for `ring.model = "rigid"`, otherwise the modal set of
 /// [`load_modes`] (table or analytic, `stiffness_scale` applied, mesh radius = ring pitch
 /// radius).
@@ -570,4 +806,16 @@ pub fn load(
             rule: "ring.model = \"modal\" needs modes_file or source = \"analytic\"".to_string(),
         }),
     }
+}
+
+/// The ring modes of `[ring.structure]` by the built-in finite elements.
+fn structure_modes(input: &RingInput) -> Result<Vec<RingMode>, SpecError> {
+    Err(SpecError {
+        file: format!("system `{}`", input.system_name),
+        line: None,
+        key: "ring.source".to_string(),
+        rule: "source = \"structure\" needs the built-in ring finite elements, which this build \
+               does not have"
+            .to_string(),
+    })
 }

@@ -17,7 +17,7 @@ use crate::model::mesh_stiffness::MeshStiffness;
 use crate::model::operating::Operating;
 use crate::model::planets::Planets;
 use crate::model::raw::{MeshVariation, RawSystem};
-use crate::model::ring::{self, RingInput, RingModel};
+use crate::model::ring::{self, RingBody, RingInput, RingModel};
 use crate::model::stiffness;
 use crate::source::{SourceMap, SpecError, parse_toml};
 
@@ -54,6 +54,8 @@ pub struct System {
     solver: SolverSettings,
     /// Ring flexibility settings.
     ring: RingSettings,
+    /// The ring body's geometry (`[ring.structure]`, `[ring.calculix]`).
+    ring_body: RingBody,
     /// Ring modes: present exactly when `ring.model = "modal"`.
     ring_model: Option<RingModel>,
     /// Non-fatal findings (e.g. forced non-assemblable spacing).
@@ -142,6 +144,11 @@ impl System {
     /// Ring flexibility settings.
     pub fn ring(&self) -> &RingSettings {
         &self.ring
+    }
+
+    /// The ring body's geometry (`[ring.structure]`, `[ring.calculix]`).
+    pub fn ring_body(&self) -> &RingBody {
+        &self.ring_body
     }
 
     /// Ring modes: present exactly when `ring.model = "modal"`.
@@ -251,8 +258,15 @@ impl System {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "system".into())
         });
-        let ring_input =
-            RingInput::new(&ring, gears.as_ref(), &material, lumped.ring.radius, &name);
+        let ring_body = RingBody::from_raw(map, raw.ring.as_ref(), gears.as_ref())?;
+        let ring_input = RingInput::new(
+            &ring,
+            &ring_body,
+            gears.as_ref(),
+            &material,
+            lumped.ring.radius,
+            &name,
+        );
         let ring_model = ring::load(&ring_input, read)?;
         Ok(Self {
             name,
@@ -268,6 +282,7 @@ impl System {
             mesh_stiffness,
             solver,
             ring,
+            ring_body,
             ring_model,
             warnings,
         })
@@ -283,6 +298,7 @@ impl System {
     pub fn ring_input(&self) -> RingInput<'_> {
         RingInput::new(
             &self.ring,
+            &self.ring_body,
             self.gears.as_ref(),
             &self.material,
             self.lumped.ring.radius,

@@ -1,5 +1,5 @@
 //! Layer 3, post-processing: one run from system to metrics, spectra and time series, and the
-//! serialisable reports the command line prints (`info`, `modes`, `resonance_map`, `run_report`).
+//! serialisable reports the command line prints (`info`, `modes`, `resonance_map`, `ring`, `run_report`).
 
 pub mod checks;
 pub mod info;
@@ -8,6 +8,7 @@ pub mod modes;
 pub mod record;
 pub mod resonance;
 pub mod resonance_map;
+pub mod ring;
 pub mod run;
 pub mod run_report;
 pub mod spectrum;

@@ -3,3 +3,4 @@
 
 mod lumped;
 mod ring;
+mod ring_structure;

@@ -268,3 +268,74 @@ fn load_follows_the_ring_settings() {
     let rigid_missing = with(&|r| r.modes_file = Some("nope.csv".into())).unwrap();
     assert_eq!(rigid_missing.ring_model(), &None);
 }
+
+/// A mode on the mesh circle with the given harmonic coefficients (unit generalised mass).
+fn circle_mode(
+    number: usize,
+    freq_hz: f64,
+    m: u32,
+    coefficients: [(f64, f64); 3],
+) -> crate::model::frd::CircleMode {
+    let e = coefficients.map(|(c, s)| c * c + s * s);
+    let sum: f64 = e.iter().sum();
+    crate::model::frd::CircleMode {
+        number,
+        freq_hz,
+        harmonic: m,
+        coefficients,
+        energy_split: e.map(|x| x / sum),
+        modal_mass_kg: 1.0,
+        max_disp_m: 0.05,
+    }
+}
+
+#[test]
+fn imported_twins_turned_by_any_angle_become_cos_and_sin_shapes() {
+    // The cos shape (R, T, Z) = (a, −a/3, 0.2a) of m = 3 and its sin twin, mixed by γ as a 3-D
+    // mesh returns them.
+    let (a, t, z) = (0.02, -0.02 / 3.0, 0.004);
+    let cos_shape = [(a, 0.0), (0.0, t), (z, 0.0)];
+    let sin_shape = [(0.0, a), (-t, 0.0), (0.0, z)];
+    let mix = |p: f64, q: f64| -> [(f64, f64); 3] {
+        [0, 1, 2].map(|j| {
+            (
+                p * cos_shape[j].0 + q * sin_shape[j].0,
+                p * cos_shape[j].1 + q * sin_shape[j].1,
+            )
+        })
+    };
+    let g: f64 = 0.7;
+    let circle = [
+        circle_mode(1, 1e-3, 1, mix(1.0, 0.0)),
+        circle_mode(2, 645.37, 3, mix(g.cos(), g.sin())),
+        circle_mode(3, 645.38, 3, mix(-g.sin(), g.cos())),
+        circle_mode(4, 900.0, 0, [(0.0, 0.0), (0.01, 0.0), (0.0, 0.0)]),
+    ];
+    let modes = modes_from_circle(&circle, 0.02);
+    // The free-body mode (1e-3 Hz) is left out.
+    assert_eq!(modes.len(), 3);
+    let (c, s) = (&modes[0], &modes[1]);
+    assert_eq!(
+        (c.order, c.orientation, c.frequency_hz),
+        (3, Orientation::Cos, 645.37)
+    );
+    assert_eq!(
+        (s.order, s.orientation, s.frequency_hz),
+        (3, Orientation::Sin, 645.38)
+    );
+    // Exact twins: R = 1, T = −1/3, M = 1/a² to round-off.
+    for m in [c, s] {
+        assert!((m.radial - 1.0).abs() < 1e-12, "{m:?}");
+        assert!((m.tangential + 1.0 / 3.0).abs() < 1e-12, "{m:?}");
+        assert!(
+            (m.modal_mass / (1.0 / (a * a)) - 1.0).abs() < 1e-12,
+            "{m:?}"
+        );
+        assert_eq!(m.kind, RingModeType::NodalDiameter);
+    }
+    // Torsion: no radial motion, so the tangential amplitude is scaled to 1.
+    let tor = &modes[2];
+    assert_eq!((tor.order, tor.kind), (0, RingModeType::Unclassified));
+    assert!(tor.radial.abs() < 1e-12 && (tor.tangential - 1.0).abs() < 1e-12);
+    assert!((tor.modal_mass - 1e4).abs() < 1e-6);
+}
