@@ -9,6 +9,7 @@ mod physics;
 mod report;
 mod resonances;
 mod ring;
+mod ring_cmd;
 mod schema;
 mod simulate;
 mod start;

@@ -142,38 +142,53 @@ circle_diameter_mm = 710.0
         "{:?}",
         b[4]
     );
-    assert_eq!(
-        s.section.clamps,
-        [Clamp::AxialFace {
-            z_m: 0.125,
-            r_min_m: 0.355,
-            r_max_m: 0.355
-        }]
+    assert!(
+        clamped(&s, true, [0.125, 0.355, 0.355]),
+        "{:?}",
+        s.section.clamps
     );
     assert!(close(s.mesh_point.r_m, ROOT_M - 0.004) && close(s.mesh_point.z_m, 0.040));
+}
+
+/// The clamp's numbers: (z, r_min, r_max) of an axial face, (r, z_min, z_max) of a cylinder.
+fn clamp_numbers(c: &Clamp) -> (bool, [f64; 3]) {
+    match *c {
+        Clamp::AxialFace {
+            z_m,
+            r_min_m,
+            r_max_m,
+        } => (true, [z_m, r_min_m, r_max_m]),
+        Clamp::RadialFace {
+            r_m,
+            z_min_m,
+            z_max_m,
+        } => (false, [r_m, z_min_m, z_max_m]),
+    }
+}
+
+fn clamped(s: &RingStructure, axial: bool, want: [f64; 3]) -> bool {
+    let [c] = &s.section.clamps[..] else {
+        return false;
+    };
+    let (a, v) = clamp_numbers(c);
+    a == axial && (0..3).all(|j| close(v[j], want[j]))
 }
 
 #[test]
 fn rim_only_clamps_on_its_outer_cylinder_or_side_face() {
     let s = build("[ring.structure]\nrim_thickness_mm = 25.0\nclamp = { face = \"rim-outer\" }\n")
         .unwrap();
-    assert_eq!(
-        s.section.clamps,
-        [Clamp::RadialFace {
-            r_m: ROOT_M + 0.025,
-            z_min_m: 0.0,
-            z_max_m: 0.088
-        }]
+    assert!(
+        clamped(&s, false, [ROOT_M + 0.025, 0.0, 0.088]),
+        "{:?}",
+        s.section.clamps
     );
     let s = build("[ring.structure]\nrim_thickness_mm = 25.0\nclamp = { face = \"rim-side\" }\n")
         .unwrap();
-    assert_eq!(
-        s.section.clamps,
-        [Clamp::AxialFace {
-            z_m: 0.0,
-            r_min_m: ROOT_M,
-            r_max_m: ROOT_M + 0.025
-        }]
+    assert!(
+        clamped(&s, true, [0.0, ROOT_M, ROOT_M + 0.025]),
+        "{:?}",
+        s.section.clamps
     );
 }
 
