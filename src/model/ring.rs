@@ -24,6 +24,7 @@ use crate::model::frd::{self, CalculixSettings, CircleMode};
 use crate::model::gearset::GearSet;
 use crate::model::material::Material;
 use crate::model::raw::{RawRing, RingModelKind, RingSource};
+use crate::model::ring_fe::{self, Family, ModeClass};
 use crate::model::ring_structure::RingStructure;
 use crate::source::{SourceMap, SpecError};
 
@@ -551,38 +552,76 @@ fn combine(c: (f64, f64), x: [f64; 3], y: [f64; 3]) -> [f64; 3] {
     [0, 1, 2].map(|j| c.0 * x[j] + c.1 * y[j])
 }
 
-/// One imported mode of order `m` and orientation `o` with mesh-circle (R, T, Z) `shape`
-/// (m per unit modal coordinate of generalised mass `mass` kg), scaled so that the larger of
-/// R and T is +1 (the shape's largest displacement `max_disp` m when it hardly moves the mesh
-/// circle in-plane).
-fn imported(c: &CircleMode, m: u32, o: Orientation, shape: [f64; 3], damping: f64) -> RingMode {
-    let [r, t, _] = shape;
+/// A mode shape at the mesh circle: order, twin, (R, T, Z) in m per unit modal coordinate of
+/// generalised mass `unit_mass_kg`, and the shape's largest displacement anywhere (m).
+struct CircleShape {
+    /// Order m.
+    m: u32,
+    /// Twin.
+    o: Orientation,
+    /// (R, T, Z) at the mesh circle, m.
+    rtz: [f64; 3],
+    /// Generalised mass of the shape as given, kg.
+    unit_mass_kg: f64,
+    /// Largest displacement of the shape anywhere, m.
+    max_disp_m: f64,
+}
+
+/// The ring mode of `shape`, scaled so that the larger of R and T is +1 (by the shape's largest
+/// displacement instead when it hardly moves the mesh circle in-plane: below 10⁻⁶ of it), with
+/// modal mass = unit mass / scale².
+fn scaled_mode(
+    label: String,
+    freq_hz: f64,
+    shape: &CircleShape,
+    kind: RingModeType,
+    damping: f64,
+) -> RingMode {
+    let [r, t, _] = shape.rtz;
     let mut s = if r.abs() >= t.abs() { r } else { t };
-    if s.abs() < 1e-6 * c.max_disp_m {
-        s = c.max_disp_m.max(f64::MIN_POSITIVE);
+    if s.abs() < 1e-6 * shape.max_disp_m {
+        s = shape.max_disp_m.max(f64::MIN_POSITIVE);
     }
-    let twin = match (m, o) {
-        (0, _) => String::new(),
-        (_, Orientation::Cos) => "-a".to_string(),
-        (_, Orientation::Sin) => "-b".to_string(),
-    };
+    RingMode {
+        label,
+        frequency_hz: freq_hz,
+        damping_ratio: damping,
+        modal_mass: shape.unit_mass_kg / (s * s),
+        order: shape.m,
+        orientation: shape.o,
+        radial: r / s,
+        tangential: t / s,
+        kind,
+    }
+}
+
+/// `-a` / `-b` for the cos / sin twin of m ≥ 1, nothing for m = 0.
+fn twin_tag(m: u32, o: Orientation) -> &'static str {
+    match (m, o) {
+        (0, _) => "",
+        (_, Orientation::Cos) => "-a",
+        (_, Orientation::Sin) => "-b",
+    }
+}
+
+/// One imported mode of order `m` and orientation `o` with mesh-circle (R, T, Z) `rtz`,
+/// scaled as [`scaled_mode`] says; its type from the circle's energy split.
+fn imported(c: &CircleMode, m: u32, o: Orientation, rtz: [f64; 3], damping: f64) -> RingMode {
     let kind = match m {
         0 if c.energy_split[1] > 0.5 => RingModeType::Unclassified,
         0 => RingModeType::NodalCircleUp,
         _ if c.energy_split[2] > 0.5 => RingModeType::Coupling1,
         _ => RingModeType::NodalDiameter,
     };
-    RingMode {
-        label: format!("{m}ND{twin}-ccx{}", c.number),
-        frequency_hz: c.freq_hz,
-        damping_ratio: damping,
-        modal_mass: c.modal_mass_kg / (s * s),
-        order: m,
-        orientation: o,
-        radial: r / s,
-        tangential: t / s,
-        kind,
-    }
+    let shape = CircleShape {
+        m,
+        o,
+        rtz,
+        unit_mass_kg: c.modal_mass_kg,
+        max_disp_m: c.max_disp_m,
+    };
+    let label = format!("{m}ND{}-ccx{}", twin_tag(m, o), c.number);
+    scaled_mode(label, c.freq_hz, &shape, kind, damping)
 }
 
 /// Ring modes from CalculiX modes seen on the mesh circle: free-body modes (below
@@ -808,14 +847,75 @@ pub fn load(
     }
 }
 
-/// The ring modes of `[ring.structure]` by the built-in finite elements.
+/// The ring modes of `[ring.structure]` by the built-in finite elements
+/// ([`ring_fe::analyse`] with its default options, probes at the structure's mesh point and
+/// rim probe): rigid-body motions left out, each mode scaled as [`scaled_mode`] says (the same
+/// rule as the CalculiX import, so the two routes compare), ascending in frequency.
 fn structure_modes(input: &RingInput) -> Result<Vec<RingMode>, SpecError> {
-    Err(SpecError {
+    let err = |rule: String| SpecError {
         file: format!("system `{}`", input.system_name),
         line: None,
-        key: "ring.source".to_string(),
-        rule: "source = \"structure\" needs the built-in ring finite elements, which this build \
-               does not have"
-            .to_string(),
-    })
+        key: "ring.structure".to_string(),
+        rule,
+    };
+    let st = input
+        .body
+        .structure
+        .as_ref()
+        .ok_or_else(|| err("source = \"structure\" needs a [ring.structure] table".into()))?;
+    let m = input.material;
+    let elastic = ring_fe::Elastic {
+        youngs_pa: m.youngs_modulus,
+        poisson: m.poisson_ratio,
+        density_kg_m3: m.density,
+    };
+    let probes = [st.mesh_point, st.rim_probe].map(|p| ring_fe::Point {
+        r_m: p.r_m,
+        z_m: p.z_m,
+    });
+    let fe = ring_fe::analyse(
+        &st.section,
+        &elastic,
+        &ring_fe::FeOptions::default(),
+        &probes,
+    )
+    .map_err(|e| err(e.to_string()))?;
+    let mut out = Vec::new();
+    for (k, f) in fe.modes.iter().enumerate() {
+        if f.class == ModeClass::RigidBody {
+            continue;
+        }
+        let o = match f.family {
+            Family::Antisymmetric => Orientation::Sin,
+            _ => Orientation::Cos,
+        };
+        let kind = match f.class {
+            ModeClass::NodalDiameter => RingModeType::NodalDiameter,
+            ModeClass::NodalCircle | ModeClass::Breathing => RingModeType::NodalCircleUp,
+            ModeClass::Coupling => RingModeType::Coupling1,
+            _ => RingModeType::Unclassified,
+        };
+        let max_disp_m = f
+            .shape
+            .iter()
+            .map(|u| (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt())
+            .fold(0.0, f64::max);
+        let shape = CircleShape {
+            m: f.harmonic,
+            o,
+            rtz: f.at_probes[0],
+            unit_mass_kg: 1.0,
+            max_disp_m,
+        };
+        let label = format!("{}ND{}-fe{}", f.harmonic, twin_tag(f.harmonic, o), k + 1);
+        out.push(scaled_mode(
+            label,
+            f.freq_hz,
+            &shape,
+            kind,
+            input.settings.damping_ratio,
+        ));
+    }
+    out.sort_by(|x, y| x.frequency_hz.total_cmp(&y.frequency_hz));
+    Ok(out)
 }
