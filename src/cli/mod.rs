@@ -1,7 +1,8 @@
 //! The command line: argument parsing, file reading, exit codes, human and JSON output.
 //!
 //! Owns: the clap definitions and the exit-status contract — 0 success, 1 engine error,
-//! 2 bad input (a message naming file, line, key and rule), 3 some runs failed (sweeps).
+//! 2 bad input (a message naming file, line, key and rule), 3 some runs failed (sweeps),
+//! 75 a sweep run interrupted by a signal (resume with the same command).
 //! Each subcommand lives in its own file; this is the only layer that touches the terminal.
 
 /// `println!` for command output: a closed stdout (`gearsweep info … | head`) ends the process
@@ -145,6 +146,9 @@ pub fn main() -> ExitCode {
         Command::Run(a) => match sweep_run::run(&a) {
             Ok(sweep_run::Outcome::Ok) => Ok(()),
             Ok(sweep_run::Outcome::SomeFailed) => return ExitCode::from(3),
+            Ok(sweep_run::Outcome::Interrupted) => {
+                return ExitCode::from(sweep_run::EXIT_INTERRUPTED);
+            }
             Err(e) => Err(e),
         },
     };

@@ -1,13 +1,24 @@
 //! `gearsweep run SWEEP --out DIR [--threads N] [--shard I/N | --shards N] [--resume] [--yes]`:
 //! run one shard of a sweep into a dataset folder. Exit 0 all runs ok, 3 some failed, 2 bad
-//! input (nothing written), 1 engine error.
+//! input (nothing written), 1 engine error, 75 interrupted ([`EXIT_INTERRUPTED`]).
+//!
+//! Signals: SIGINT, SIGTERM, SIGUSR1 and SIGUSR2 stop the shard gracefully — no run starts, the
+//! runs under way finish, every finished run is committed — and the process exits with
+//! [`EXIT_INTERRUPTED`]; the same command resumes. SIGTERM is what Slurm sends at the time
+//! limit and Kubernetes on eviction; USR1/USR2 are the early warnings a batch script asks for
+//! (`sbatch --signal`). A second SIGINT (Ctrl-C twice) ends the process at once with 130; the
+//! committed parts stay, as after any kill.
 
 use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::AtomicBool;
+
+use signal_hook::consts::{SIGINT, SIGTERM, SIGUSR1, SIGUSR2};
 
 use crate::cli::Failure;
 use crate::sweep::plan::Plan;
 use crate::sweep::progress::Reporter;
-use crate::sweep::runner::{self, EngineError, RunOptions, ShardSel};
+use crate::sweep::runner::{self, EngineError, RunOptions, ShardSel, Stop};
 use crate::sweep::store::{Layout, StoreError};
 
 /// Arguments of `run`.
@@ -18,7 +29,7 @@ pub(crate) struct RunArgs {
     /// Dataset folder (created; rerunning into it resumes).
     #[arg(long)]
     out: PathBuf,
-    /// Worker threads (default: available cores).
+    /// Worker threads (default: $SLURM_CPUS_PER_TASK in a Slurm task, else the available cores).
     #[arg(long)]
     threads: Option<usize>,
     /// Run shard I of N (0-based), e.g. `--shard 2/8`.
@@ -91,12 +102,63 @@ pub(crate) fn select_shard(
     }
 }
 
+/// Exit status of a run stopped by a signal: interrupted, resume with the same command.
+/// 75 is `EX_TEMPFAIL` of BSD's sysexits.h, "a temporary failure; the user is invited to
+/// retry", and differs from the statuses of success (0), engine errors (1), bad input (2) and
+/// failed runs (3).
+pub(crate) const EXIT_INTERRUPTED: u8 = 75;
+
+/// The signals that stop a run gracefully.
+const STOP_SIGNALS: [i32; 4] = [SIGINT, SIGTERM, SIGUSR1, SIGUSR2];
+
+/// Worker threads without `--threads`: the CPUs Slurm gave the task (`SLURM_CPUS_PER_TASK`,
+/// set when the job asked for `--cpus-per-task`; a node without cgroups shows every core to
+/// the task), else the cores available.
+fn default_threads() -> usize {
+    std::env::var("SLURM_CPUS_PER_TASK")
+        .ok()
+        .and_then(|v| v.trim().parse::<usize>().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or_else(|| {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        })
+}
+
 /// Exit statuses.
 pub(crate) enum Outcome {
     /// All ok.
     Ok,
     /// Some runs failed.
     SomeFailed,
+    /// Stopped by a signal before the shard's end ([`EXIT_INTERRUPTED`]).
+    Interrupted,
+}
+
+/// A [`Stop`] that [`STOP_SIGNALS`] request (with their signal number), and a second SIGINT
+/// that ends the process at once (status 130 = 128 + SIGINT, the shells' convention).
+fn stop_on_signals() -> Result<Stop, Failure> {
+    let stop = Stop::new();
+    let engine =
+        |e: std::io::Error| Failure::Engine(anyhow::anyhow!("cannot set a signal handler: {e}"));
+    let second_int = Arc::new(AtomicBool::new(false));
+    // Registered first, so the first SIGINT finds it unarmed and then arms it.
+    signal_hook::flag::register_conditional_shutdown(SIGINT, 130, second_int.clone())
+        .map_err(engine)?;
+    signal_hook::flag::register(SIGINT, second_int).map_err(engine)?;
+    for sig in STOP_SIGNALS {
+        signal_hook::flag::register_usize(sig, stop.flag(), sig as usize).map_err(engine)?;
+    }
+    Ok(stop)
+}
+
+/// `SIGTERM` for 15 and so on.
+fn signal_name(sig: usize) -> String {
+    i32::try_from(sig)
+        .ok()
+        .and_then(signal_hook::low_level::signal_name)
+        .map_or_else(|| format!("signal {sig}"), str::to_string)
 }
 
 pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
@@ -105,9 +167,7 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
     let threads = match a.threads {
         Some(0) => return Err(Failure::Input("--threads must be ≥ 1".into())),
         Some(n) => n,
-        None => std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
+        None => default_threads(),
     };
     let layout = Layout::new(&a.out);
     let label = format!("{} shard {}/{}", plan.name(), shard.index, shard.count);
@@ -117,14 +177,18 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
         shard,
         resume: a.resume,
     };
+    let stop = stop_on_signals()?;
     // The run function: the one line that changes when the solver lands.
     let simulate = &crate::post::run::simulate;
-    let s = runner::run_shard(&plan, &layout, opts, simulate, &reporter).map_err(|e| match e {
-        EngineError::Store(e @ (StoreError::WrongSweep { .. } | StoreError::NotADataset(_))) => {
-            Failure::Input(e.to_string())
-        }
-        e => Failure::Engine(e.into()),
-    })?;
+    let s =
+        runner::run_shard_until(&plan, &layout, opts, simulate, &reporter, &stop).map_err(|e| {
+            match e {
+                EngineError::Store(
+                    e @ (StoreError::WrongSweep { .. } | StoreError::NotADataset(_)),
+                ) => Failure::Input(e.to_string()),
+                e => Failure::Engine(e.into()),
+            }
+        })?;
     for q in &s.quarantined {
         eprintln!("quarantined damaged part: {q}");
     }
@@ -137,6 +201,14 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
         s.failed_total,
         s.seconds
     );
+    if let Some(sig) = s.interrupted {
+        let left = s.in_shard - s.already_done - s.computed;
+        eprintln!(
+            "interrupted by {}: every finished run is committed, {left} of the shard's runs are still to do; resume with the same command",
+            signal_name(sig)
+        );
+        return Ok(Outcome::Interrupted);
+    }
     Ok(if s.failed_total > 0 {
         Outcome::SomeFailed
     } else {

@@ -4,13 +4,15 @@
 //! list of pending runs is built), the grouping into batches aligned to multiples of the batch size (so the same batch gets the
 //! same part name in every process), the workers (each run under `catch_unwind` plus the run
 //! function's typed error: a failed run is a `failed` row, the sweep goes on) and the collector
-//! that commits each batch as soon as all its runs are in. Generic over the run function so the
-//! solver is one argument at the binary edge.
+//! that commits each batch as soon as all its runs are in, and the early stop ([`Stop`]: no run
+//! is started once it is requested, the runs under way finish, and every finished run is
+//! committed, those of unfinished batches as a part of their own). Generic over the run
+//! function so the solver is one argument at the binary edge.
 
 use std::collections::HashMap;
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
@@ -67,6 +69,37 @@ pub struct RunOptions {
     pub resume: bool,
 }
 
+/// A request to stop a shard before its end, shared between whoever asks (a signal handler,
+/// a test) and the workers, which read it before they start each run. Zero means "go on"; any
+/// other value is the reason, by convention the number of the signal that asked.
+#[derive(Debug, Clone, Default)]
+pub struct Stop(Arc<AtomicUsize>);
+
+impl Stop {
+    /// A stop not requested yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The flag itself, for a signal handler to store its signal number into.
+    pub fn flag(&self) -> Arc<AtomicUsize> {
+        self.0.clone()
+    }
+
+    /// Ask the shard to stop, for `reason` (non-zero; zero is taken as 1).
+    pub fn request(&self, reason: usize) {
+        self.0.store(reason.max(1), Ordering::SeqCst);
+    }
+
+    /// The reason, once a stop was requested.
+    pub fn requested(&self) -> Option<usize> {
+        match self.0.load(Ordering::SeqCst) {
+            0 => None,
+            r => Some(r),
+        }
+    }
+}
+
 /// Result of running a shard.
 #[derive(Debug, Clone, Default)]
 pub struct Summary {
@@ -84,6 +117,9 @@ pub struct Summary {
     pub quarantined: Vec<String>,
     /// Seconds.
     pub seconds: f64,
+    /// The [`Stop`] reason when the shard stopped before its end (its finished runs are
+    /// committed; the rest are still to run); `None` when every run of the shard is done.
+    pub interrupted: Option<usize>,
 }
 
 /// Errors of a sweep run.
@@ -189,14 +225,33 @@ where
     }
 }
 
-/// Run one shard of `plan` into `layout` with run function `f`: open the dataset, scan what
-/// is committed, compute the rest ([`compute`]), write the shard's status file.
+/// Run one shard of `plan` into `layout` with run function `f` to its end ([`run_shard_until`]
+/// with a stop never requested).
 pub fn run_shard<F, E>(
     plan: &Plan,
     layout: &Layout,
     opts: RunOptions,
     f: &F,
     progress: &dyn Progress,
+) -> Result<Summary, EngineError>
+where
+    F: Fn(&System, &OutputOptions, &Caches) -> Result<RunOutput, E> + Sync + ?Sized,
+    E: std::fmt::Display,
+{
+    run_shard_until(plan, layout, opts, f, progress, &Stop::new())
+}
+
+/// Run one shard of `plan` into `layout` with run function `f`: open the dataset, scan what
+/// is committed, compute the rest ([`ShardWork::compute`]) until the shard's end or `stop`,
+/// write the shard's status file. After a stop every finished run is committed and
+/// [`Summary::interrupted`] says why; a rerun computes the rest.
+pub fn run_shard_until<F, E>(
+    plan: &Plan,
+    layout: &Layout,
+    opts: RunOptions,
+    f: &F,
+    progress: &dyn Progress,
+    stop: &Stop,
 ) -> Result<Summary, EngineError>
 where
     F: Fn(&System, &OutputOptions, &Caches) -> Result<RunOutput, E> + Sync + ?Sized,
@@ -232,10 +287,14 @@ where
         shard: opts.shard.index,
         progress,
         caches: Caches::new(),
+        stop,
     };
     work.compute(opts.threads, f, &mut summary)?;
     progress.finish();
     summary.failed_total = failed_before + summary.failed_now;
+    summary.interrupted = stop
+        .requested()
+        .filter(|_| summary.already_done + summary.computed < summary.in_shard);
     summary.seconds = t0.elapsed().as_secs_f64();
     write_status(layout, plan, opts.shard, &summary, failed_before)?;
     Ok(summary)
@@ -255,6 +314,8 @@ struct ShardWork<'a> {
     progress: &'a dyn Progress,
     /// The shard's caches (PEM tables), shared by its workers.
     caches: Caches,
+    /// Read before each run: once requested, no run starts.
+    stop: &'a Stop,
 }
 
 /// A complete batch for the committers: part name and its records in grid-index order.
@@ -307,8 +368,8 @@ impl ShardWork<'_> {
         }
     }
 
-    /// One worker: take the next global index until the shard's end (or an abort), skip the
-    /// done ones, send each record to the collector.
+    /// One worker: take the next global index until the shard's end (or an abort, or a
+    /// requested stop), skip the done ones, send each record to the collector.
     fn work<F, E>(
         &self,
         f: &F,
@@ -320,7 +381,7 @@ impl ShardWork<'_> {
         E: std::fmt::Display,
     {
         loop {
-            if abort.load(Ordering::Relaxed) {
+            if abort.load(Ordering::Relaxed) || self.stop.requested().is_some() {
                 break;
             }
             let g = next.fetch_add(1, Ordering::Relaxed);
@@ -371,7 +432,11 @@ impl ShardWork<'_> {
     }
 
     /// The collector: count each finished run, group the records by batch (global index /
-    /// batch size) and hand a batch to the committers once all its pending runs are in.
+    /// batch size) and hand a batch to the committers once all its pending runs are in. When
+    /// the workers end on a requested stop, the finished runs of the batches still open are
+    /// handed over too, each batch's as one part (workers take indices in order and finish
+    /// what they took, so these runs are the batch's first pending ones; a rerun computes the
+    /// batch's rest into a part of a different name).
     fn collect(
         &self,
         rx: &mpsc::Receiver<RunRecord>,
@@ -393,17 +458,31 @@ impl ShardWork<'_> {
                 .or_insert_with(|| (self.expected(k), Vec::new()));
             slot.1.push(rec);
             if slot.1.len() == slot.0 {
-                let (_, mut v) = open.remove(&k).expect("present");
-                v.sort_by_key(|r| r.grid_index);
-                let first = v[0].grid_index;
-                let last = v[v.len() - 1].grid_index;
-                let name = store::part_name(self.shard, k, first, last);
-                if ctx.send((name, v)).is_err() {
-                    break;
+                let (_, v) = open.remove(&k).expect("present");
+                if ctx.send(self.batch(k, v)).is_err() {
+                    return;
+                }
+            }
+        }
+        if self.stop.requested().is_some() {
+            let mut rest: Vec<(u64, Vec<RunRecord>)> =
+                open.into_iter().map(|(k, (_, v))| (k, v)).collect();
+            rest.sort_by_key(|(k, _)| *k);
+            for (k, v) in rest {
+                if ctx.send(self.batch(k, v)).is_err() {
+                    return;
                 }
             }
         }
         drop(ctx);
+    }
+
+    /// Batch `k`'s finished records `v` (non-empty) in grid-index order, with their part name.
+    fn batch(&self, k: u64, mut v: Vec<RunRecord>) -> Batch {
+        v.sort_by_key(|r| r.grid_index);
+        let first = v[0].grid_index;
+        let last = v[v.len() - 1].grid_index;
+        (store::part_name(self.shard, k, first, last), v)
     }
 }
 
@@ -425,6 +504,7 @@ fn write_status(
         "failed_now": s.failed_now,
         "failed_total": failed_before + s.failed_now,
         "seconds": s.seconds,
+        "interrupted": s.interrupted.is_some(),
         "finished_unix": std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_secs())
@@ -668,5 +748,51 @@ mod tests {
         let r = run_one(&p, 0, 0, &f, &Caches::new());
         let out = r.outcome.unwrap();
         assert_eq!(out.metric("sun_speed_rpm"), Some(&Value::F64(100.0)));
+    }
+
+    #[test]
+    fn a_stop_commits_every_finished_run_and_a_rerun_computes_only_the_rest() {
+        let p = plan(
+            "[axes]\n\"operating.sun_speed_rpm\" = { from = 100, to = 1000, step = 100 }\n[output]\nbatch_size = 3\n",
+        );
+        let stop = Stop::new();
+        // The fifth run (index 4, in the middle of batch 1) asks for the stop while it runs.
+        let f = |s: &System, o: &OutputOptions, c: &Caches| -> Result<RunOutput, String> {
+            if s.operating().sun_speed_rpm == 500.0 {
+                stop.request(15);
+            }
+            crate::post::run::simulate(s, o, c).map_err(|e| e.to_string())
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let layout = Layout::new(dir.path().join("out"));
+        let opts = RunOptions {
+            threads: 1,
+            shard: ShardSel { index: 0, count: 1 },
+            resume: false,
+        };
+        let s = run_shard_until(&p, &layout, opts, &f, &Quiet, &stop).unwrap();
+        assert_eq!((s.computed, s.interrupted), (5, Some(15)));
+        let sc = store::scan(&layout, p.total(), p.spec_hash(), false).unwrap();
+        assert_eq!(sc.done.to_vec(), (0..5).collect::<Vec<_>>());
+        let names: Vec<&str> = sc.parts.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(
+            names,
+            [store::part_name(0, 0, 0, 2), store::part_name(0, 1, 3, 4)]
+        );
+        // The rerun (no stop) computes the other five, batch 1's rest as a part of its own.
+        let s = run_shard(&p, &layout, opts, &crate::post::run::simulate, &Quiet).unwrap();
+        assert_eq!((s.already_done, s.computed, s.interrupted), (5, 5, None));
+        let sc = store::scan(&layout, p.total(), p.spec_hash(), false).unwrap();
+        assert_eq!(sc.done.to_vec(), (0..10).collect::<Vec<_>>());
+        assert_eq!(sc.duplicates, 0);
+        assert!(
+            sc.parts
+                .iter()
+                .any(|q| q.name == store::part_name(0, 1, 5, 5))
+        );
+        // A stop requested before the start computes nothing and says so.
+        let other = Layout::new(dir.path().join("other"));
+        let s = run_shard_until(&p, &other, opts, &f, &Quiet, &stop).unwrap();
+        assert_eq!((s.computed, s.interrupted), (0, Some(15)));
     }
 }
