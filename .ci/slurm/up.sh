@@ -139,6 +139,9 @@ SlurmdPort=$SLURMD_PORT
 SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
+# A requeued job waits cred_expire seconds before it may start again (default 120): short, so
+# the time-limit test's self-requeued task restarts within seconds.
+AuthInfo=cred_expire=10
 CredType=cred/munge
 MpiDefault=none
 # Bind the daemons to the address their name resolves to (127.0.0.1), not to 0.0.0.0.

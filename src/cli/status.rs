@@ -12,7 +12,8 @@ use crate::sweep::store::{self, Layout, Manifest};
 pub(crate) struct StatusArgs {
     /// Dataset folder.
     dir: PathBuf,
-    /// Shard count to report by (default: the sweep file's `[output] shards`, else 1).
+    /// Shard count to report by (default: the count of the shards that ran, from their
+    /// status files, the latest if they differ; else the sweep file's `[output] shards`, else 1).
     #[arg(long)]
     shards: Option<u64>,
     /// Machine-readable JSON on stdout.
@@ -39,10 +40,34 @@ pub(crate) fn array_list(idx: &[u64]) -> String {
     out.join(",")
 }
 
+/// The shard count of the runs into this dataset: `N` of the newest
+/// `.status/shard-IIIII-of-NNNNN.json` (every `run`, finished or interrupted, writes one).
+fn ran_shards(layout: &Layout) -> Option<u64> {
+    let newest = std::fs::read_dir(layout.status())
+        .ok()?
+        .filter_map(Result::ok)
+        .filter_map(|e| {
+            let name = e.file_name().into_string().ok()?;
+            let n = name
+                .strip_suffix(".json")?
+                .rsplit_once("-of-")?
+                .1
+                .parse::<u64>()
+                .ok()?;
+            Some((e.metadata().ok()?.modified().ok()?, n))
+        })
+        .max()?;
+    Some(newest.1).filter(|&n| n > 0)
+}
+
 pub(crate) fn run(a: &StatusArgs) -> Result<(), Failure> {
     let layout = Layout::new(&a.dir);
     let m = Manifest::read(&layout).map_err(|e| Failure::Input(e.to_string()))?;
-    let n = a.shards.or(m.shards).unwrap_or(1);
+    let n = a
+        .shards
+        .or_else(|| ran_shards(&layout))
+        .or(m.shards)
+        .unwrap_or(1);
     if n == 0 {
         return Err(Failure::Input("--shards must be ≥ 1".into()));
     }

@@ -10,6 +10,7 @@ mod report;
 mod resonances;
 mod ring;
 mod schema;
+mod signals;
 mod simulate;
 mod start;
 mod sweep;

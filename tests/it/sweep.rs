@@ -16,7 +16,7 @@ fn paper() -> String {
 }
 
 /// A sweep file in `dir` with the paper system as base.
-fn sweep_file(dir: &Path, name: &str, body: &str) -> PathBuf {
+pub(crate) fn sweep_file(dir: &Path, name: &str, body: &str) -> PathBuf {
     write(
         dir,
         name,
@@ -24,7 +24,7 @@ fn sweep_file(dir: &Path, name: &str, body: &str) -> PathBuf {
     )
 }
 
-fn s(p: &Path) -> &str {
+pub(crate) fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
@@ -58,7 +58,7 @@ fn parts(dir: &Path, table: &str) -> Vec<PathBuf> {
 
 /// grid_index → (every column but `shard` and `wall_time`, as text) over all runs parts;
 /// panics on a duplicate grid index.
-fn runs_rows(dir: &Path) -> BTreeMap<i64, String> {
+pub(crate) fn runs_rows(dir: &Path) -> BTreeMap<i64, String> {
     let mut out = BTreeMap::new();
     for p in parts(dir, "runs") {
         let (batches, _) = read_batches(&p);
@@ -91,7 +91,7 @@ fn runs_rows(dir: &Path) -> BTreeMap<i64, String> {
 }
 
 /// (grid_index, channel, planet) → row text over all spectra parts; panics on duplicates.
-fn spectra_rows(dir: &Path) -> BTreeMap<(i64, String, i64), String> {
+pub(crate) fn spectra_rows(dir: &Path) -> BTreeMap<(i64, String, i64), String> {
     let mut out = BTreeMap::new();
     for p in parts(dir, "spectra") {
         for b in read_batches(&p).0 {
@@ -133,7 +133,7 @@ fn spectra_rows(dir: &Path) -> BTreeMap<(i64, String, i64), String> {
     out
 }
 
-fn status_json(dir: &Path, extra: &[&str]) -> serde_json::Value {
+pub(crate) fn status_json(dir: &Path, extra: &[&str]) -> serde_json::Value {
     let mut args = vec!["status", s(dir), "--json"];
     args.extend_from_slice(extra);
     run_json(&args)
@@ -141,7 +141,7 @@ fn status_json(dir: &Path, extra: &[&str]) -> serde_json::Value {
 
 /// Solver settings that make a run cheap (a coarse step and a short transient): these tests
 /// exercise the engine with the real solver, not the physics, so accuracy is not the point.
-const CHEAP: &str = "[set]\n\"solver.transient_decay\" = 0.5\n\"solver.steps_per_mesh_cycle\" = 8\n\"solver.steps_per_mode_period\" = 3\n";
+pub(crate) const CHEAP: &str = "[set]\n\"solver.transient_decay\" = 0.5\n\"solver.steps_per_mesh_cycle\" = 8\n\"solver.steps_per_mode_period\" = 3\n";
 
 const GRID: &str = concat!(
     "[axes]\n\"planets.count\" = [3, 5]\n\"operating.sun_speed_rpm\" = { from = 3100, to = 5000, step = 100 }\n",
@@ -965,6 +965,8 @@ fn k8s_writes_an_indexed_job_manifest() {
             "2",
             "--memory",
             "2Gi",
+            "--inputs",
+            "volume",
             "-o",
             s(&file),
         ])
@@ -982,25 +984,28 @@ fn k8s_writes_an_indexed_job_manifest() {
             .map(String::as_str)
             .unwrap_or_else(|| panic!("no `{k}` in {y:#?}"))
     };
-    assert_eq!(get("apiVersion"), "batch/v1");
-    assert_eq!(get("kind"), "Job");
+    assert_eq!(get("apiVersion"), "\"batch/v1\"");
+    assert_eq!(get("kind"), "\"Job\"");
     assert_eq!(get("metadata.name"), "\"gearsweep-quick\"");
-    assert_eq!(get("spec.completionMode"), "Indexed");
+    assert_eq!(get("spec.completionMode"), "\"Indexed\"");
     assert_eq!(get("spec.completions"), "4");
     assert_eq!(get("spec.parallelism"), "2");
     assert_eq!(get("spec.backoffLimitPerIndex"), "3");
-    assert_eq!(get("spec.podFailurePolicy.rules[0].action"), "FailJob");
+    assert_eq!(get("spec.podFailurePolicy.rules[0].action"), "\"FailJob\"");
     assert_eq!(
         get("spec.podFailurePolicy.rules[0].onExitCodes.values"),
         "[2]"
     );
-    assert_eq!(get("spec.podFailurePolicy.rules[1].action"), "FailIndex");
+    assert_eq!(
+        get("spec.podFailurePolicy.rules[1].action"),
+        "\"FailIndex\""
+    );
     assert_eq!(
         get("spec.podFailurePolicy.rules[1].onExitCodes.values"),
         "[3]"
     );
     let pod = "spec.template.spec";
-    assert_eq!(get(&format!("{pod}.restartPolicy")), "Never");
+    assert_eq!(get(&format!("{pod}.restartPolicy")), "\"Never\"");
     let c = format!("{pod}.containers[0]");
     assert_eq!(
         get(&format!("{c}.image")),
@@ -1037,6 +1042,8 @@ fn k8s_writes_an_indexed_job_manifest() {
             "2",
             "--image",
             "i:1",
+            "--inputs",
+            "volume",
         ])
         .output()
         .unwrap();
