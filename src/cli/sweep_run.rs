@@ -162,6 +162,8 @@ fn signal_name(sig: usize) -> String {
 }
 
 pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
+    // First, so that a signal during the start-up (plan, scan) finds the handlers in place.
+    let stop = stop_on_signals()?;
     let plan = Plan::load(&a.sweep, a.yes)?;
     let shard = select_shard(a.shard.as_deref(), a.shards, plan.output().shards)?;
     let threads = match a.threads {
@@ -177,7 +179,6 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
         shard,
         resume: a.resume,
     };
-    let stop = stop_on_signals()?;
     // The run function: the one line that changes when the solver lands.
     let simulate = &crate::post::run::simulate;
     let s =

@@ -554,4 +554,25 @@ mod tests {
         assert!(!is_memory_quantity("1 Gi") && !is_memory_quantity("1GB"));
         assert!(!is_dns_label("A") && !is_dns_label("a-") && !is_dns_label(""));
     }
+
+    #[test]
+    fn the_inputs_are_what_planning_reads_under_their_common_folder() {
+        // tests/data/ci-small.toml names ../../sweeps/systems/paper-l-ring.toml, which names
+        // paper-l-ring-modes.csv beside it: the common folder is the repository's root.
+        let f = inputs::InputFiles::collect(Path::new("tests/data/ci-small.toml")).unwrap();
+        let paths: Vec<&str> = f.files.iter().map(|(p, _)| p.as_str()).collect();
+        assert_eq!(
+            paths,
+            [
+                "tests/data/ci-small.toml",
+                "sweeps/systems/paper-l-ring.toml",
+                "sweeps/systems/paper-l-ring-modes.csv"
+            ]
+        );
+        let items = f.items();
+        assert_eq!(items[1].key, "f1-paper-l-ring.toml");
+        assert_eq!(items[2].path, "sweeps/systems/paper-l-ring-modes.csv");
+        let text = std::fs::read_to_string("sweeps/systems/paper-l-ring-modes.csv").unwrap();
+        assert_eq!(f.files[2].1, text);
+    }
 }

@@ -382,11 +382,13 @@ const HEADER: &str = "\
 /// The task: a progress line, the run as a child with the signals forwarded, the requeue.
 const BODY: &str = r#"task="${SLURM_ARRAY_JOB_ID:-?}_${SLURM_ARRAY_TASK_ID:-?}"
 echo "gearsweep: task $task (job ${SLURM_JOB_ID:-?}, restart ${SLURM_RESTART_COUNT:-0}) on $(hostname): shard ${SLURM_ARRAY_TASK_ID:-?} of $shards, $threads threads" >&2
+# The traps are set before the run starts, so no signal finds the shell without them.
+warned=0
+child=
+trap 'warned=1; [ -n "$child" ] && kill -USR1 "$child" 2>/dev/null' USR1 USR2
+trap '[ -n "$child" ] && kill -TERM "$child" 2>/dev/null' TERM
 "$exe" run "$sweep" --out "$out" --shards "$shards" --threads "$threads" &
 child=$!
-warned=0
-trap 'warned=1; kill -USR1 "$child" 2>/dev/null' USR1 USR2
-trap 'kill -TERM "$child" 2>/dev/null' TERM
 # `wait` returns early when a trapped signal arrives: wait until the run has ended, then take
 # its status (bash keeps it).
 while kill -0 "$child" 2>/dev/null; do wait "$child"; done
