@@ -239,11 +239,6 @@ fn build(a: &SlurmArgs, plan: &Plan, array: String) -> Result<Script, Failure> {
         }
     };
     let out = abs_text("--out", &a.out)?;
-    if out.contains('\\') {
-        return Err(Failure::Input(format!(
-            "--out {out}: holds a backslash, which turns off Slurm's %A/%a log-name patterns"
-        )));
-    }
     Ok(Script {
         sweep_name: plan.name().to_string(),
         total: plan.total(),
@@ -263,6 +258,11 @@ fn build(a: &SlurmArgs, plan: &Plan, array: String) -> Result<Script, Failure> {
         exe,
         sweep: abs_text("SWEEP", &a.sweep)?,
         out,
+    })
+    .and_then(|s| {
+        // Every #SBATCH value can be written (nothing is written otherwise).
+        s.render()?;
+        Ok(s)
     })
 }
 
@@ -334,7 +334,7 @@ pub(crate) fn run(a: &SlurmArgs) -> Result<(), Failure> {
     let logs = PathBuf::from(&script.logs);
     std::fs::create_dir_all(&logs)
         .map_err(|e| Failure::Engine(anyhow::anyhow!("{}: {e}", logs.display())))?;
-    write_script(&path, &script.render())?;
+    write_script(&path, &script.render()?)?;
     if a.submit {
         let id = submit(&path)?;
         outln!("{id}");

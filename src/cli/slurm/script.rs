@@ -62,17 +62,33 @@ pub(crate) fn shell_word(s: &str) -> String {
 }
 
 /// A value of an `#SBATCH` line as sbatch reads it: sbatch splits a directive line at
-/// whitespace, takes `'…'`/`"…"` as quotes, a backslash as an escape of the next character and
-/// an unescaped `#` as the start of a comment, so each of these is written with a backslash.
-pub(crate) fn directive_value(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        if c.is_whitespace() || matches!(c, '\\' | '"' | '\'' | '#') {
-            out.push('\\');
-        }
-        out.push(c);
+/// whitespace outside quotes, strips `"…"` and `'…'` quotes, drops backslashes and ends the
+/// line at an unquoted `#`. So a value with whitespace, a quote or `#` is written in the quotes
+/// it does not hold; a value holding a backslash, or both quotes, cannot be written (checked
+/// on Slurm 22.05 with `sbatch` and `scontrol show job`).
+pub(crate) fn directive_value(flag: &str, s: &str) -> Result<String, ScriptError> {
+    one_line(flag, s)?;
+    if s.contains('\\') {
+        return Err(form(flag, s, "holds a backslash, which sbatch drops from an #SBATCH line"));
     }
-    out
+    if !s.chars().any(|c| c.is_whitespace() || matches!(c, '"' | '\'' | '#')) {
+        Ok(s.to_string())
+    } else if !s.contains('"') {
+        Ok(format!("\"{s}\""))
+    } else if !s.contains('\'') {
+        Ok(format!("'{s}'"))
+    } else {
+        Err(form(flag, s, "holds both quote characters, which an #SBATCH line cannot carry"))
+    }
+}
+
+/// An `#SBATCH` line: `--NAME` or `--NAME=VALUE` with the value written by
+/// [`directive_value`].
+fn directive(flag: &str, option: &str) -> Result<String, ScriptError> {
+    Ok(match option.split_once('=') {
+        Some((name, value)) => format!("#SBATCH {name}={}\n", directive_value(flag, value)?),
+        None => format!("#SBATCH {}\n", directive_value(flag, option)?),
+    })
 }
 
 /// A Slurm file-name pattern for the literal text `s` (`%` is Slurm's pattern character,
@@ -308,38 +324,42 @@ pub(crate) fn job_name(sweep_name: &str) -> String {
 }
 
 impl Script {
-    fn directives(&self, s: &mut String) {
-        let d = |s: &mut String, opt: &str, v: &str| {
-            let _ = writeln!(s, "#SBATCH --{opt}={}", directive_value(v));
-        };
-        d(s, "job-name", &self.job_name);
+    fn directives(&self, s: &mut String) -> Result<(), ScriptError> {
         let throttle = self.parallel.map(|p| format!("%{p}")).unwrap_or_default();
-        d(s, "array", &format!("{}{throttle}", self.array));
         let log = format!("{}/slurm-%A_%a.out", literal_pattern(&self.logs));
-        d(s, "output", &log);
-        d(s, "open-mode", "append");
-        s.push_str("#SBATCH --requeue\n");
-        d(s, "ntasks", "1");
-        d(s, "cpus-per-task", &self.threads.to_string());
+        let lines = [
+            ("--out", format!("--job-name={}", self.job_name)),
+            ("--array", format!("--array={}{throttle}", self.array)),
+            ("--out", format!("--output={log}")),
+            ("--out", "--open-mode=append".to_string()),
+            ("--out", "--requeue".to_string()),
+            ("--threads", "--ntasks=1".to_string()),
+            ("--threads", format!("--cpus-per-task={}", self.threads)),
+        ];
+        for (flag, line) in lines {
+            s.push_str(&directive(flag, &line)?);
+        }
         if let Some(p) = &self.partition {
-            d(s, "partition", p);
+            s.push_str(&directive("--partition", &format!("--partition={p}"))?);
         }
         if let Some(t) = &self.time {
-            d(s, "time", &t.text);
+            s.push_str(&directive("--time", &format!("--time={}", t.text))?);
         }
         if let Some(m) = &self.mem {
-            d(s, "mem", m);
+            s.push_str(&directive("--mem", &format!("--mem={m}"))?);
         }
         if let Some(w) = &self.warning {
-            d(s, "signal", &format!("B:{}@{}", w.signal, w.seconds));
+            let v = format!("--signal=B:{}@{}", w.signal, w.seconds);
+            s.push_str(&directive("--signal", &v)?);
         }
         for e in &self.extra {
-            let _ = writeln!(s, "#SBATCH {}", directive_value(e));
+            s.push_str(&directive("--sbatch", e)?);
         }
+        Ok(())
     }
 
-    /// The script's text.
-    pub(crate) fn render(&self) -> String {
+    /// The script's text; an error names a value an `#SBATCH` line cannot carry.
+    pub(crate) fn render(&self) -> Result<String, ScriptError> {
         let mut s = String::from("#!/bin/bash\n");
         let _ = writeln!(
             s,
@@ -349,7 +369,7 @@ impl Script {
             self.shards
         );
         s.push_str(HEADER);
-        self.directives(&mut s);
+        self.directives(&mut s)?;
         s.push_str("set -uo pipefail\n");
         if !self.prelude.is_empty() {
             s.push_str(
@@ -369,7 +389,7 @@ impl Script {
         let warn = self.warning.map_or("none", |w| w.signal);
         let _ = writeln!(s, "warning={warn}");
         s.push_str(BODY);
-        s
+        Ok(s)
     }
 }
 

@@ -93,7 +93,7 @@ impl Bench {
     }
     fn command(&self, s: &Script, env: &[(&str, &str)]) -> Command {
         let file = self.path().join("task.sbatch");
-        std::fs::write(&file, s.render()).unwrap();
+        std::fs::write(&file, s.render().unwrap()).unwrap();
         let mut c = Command::new("bash");
         c.arg(&file)
             .current_dir(self.path())
@@ -118,7 +118,7 @@ impl Bench {
         assert!(
             !self.path().join("PWNED").exists(),
             "a value ran as a command:\n{}",
-            s.render()
+            s.render().unwrap()
         );
         let args = std::fs::read_to_string(self.rec().join("args")).unwrap_or_default();
         (
@@ -170,6 +170,7 @@ fn sbatch_args(line: &str) -> Vec<String> {
 
 fn directives(s: &Script) -> Vec<Vec<String>> {
     s.render()
+        .unwrap()
         .lines()
         .filter(|l| l.starts_with("#SBATCH"))
         .map(sbatch_args)
@@ -367,7 +368,15 @@ fn pass_through_options_are_one_directive_each() {
             .any(|a| a == &["--comment=two words # and $(touch PWNED)".to_string()])
     );
     assert_eq!(b.run(&s).0, 0);
-    assert_eq!(directive_value("a b"), "a\\ b");
+    assert_eq!(directive_value("--sbatch", "a b").unwrap(), "\"a b\"");
+    assert_eq!(directive_value("--sbatch", "say \"hi\"").unwrap(), "'say \"hi\"'");
+    assert_eq!(directive_value("--sbatch", "plain").unwrap(), "plain");
+    // Values an #SBATCH line cannot carry are refused, not mangled.
+    assert!(directive_value("--sbatch", "a\\b").is_err());
+    assert!(directive_value("--sbatch", "it's \"x\"").is_err());
+    let mut s = b.script("gearsweep");
+    s.partition = Some("it's \"x\"".into());
+    assert!(s.render().is_err());
 }
 
 #[test]
