@@ -11,6 +11,7 @@ mod resonances;
 mod ring;
 mod ring_cmd;
 mod schema;
+mod signals;
 mod simulate;
 mod start;
 mod sweep;
