@@ -105,7 +105,7 @@ fn one_shard(threads: usize) -> RunOptions {
 
 /// Write a dataset by calling `commit_batch` directly (no engine around it).
 fn write_direct(layout: &Layout, plan: &Plan) -> f64 {
-    store::open_dataset(layout, plan, false).unwrap();
+    store::open_dataset(layout, plan, 1, false).unwrap();
     let s = Schemas::of(plan);
     let t = Instant::now();
     let b = plan.output().batch_size;

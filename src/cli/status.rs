@@ -1,11 +1,14 @@
-//! `gearsweep status DIR [--shards N] [--json]`: done / failed / missing runs per shard, from
-//! the committed parts alone, and the `--array=` list of shards still to run.
+//! `gearsweep status DIR [--shards N] [--json] [--verify]`: done / failed / missing runs per
+//! shard, from the committed parts alone, the `--array=` list of shards still to run, and what
+//! readers would trip over (damaged or missing parts of any table, runs held twice, stray files,
+//! orphan channel parts) with the action for each.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use crate::cli::{Failure, print_json};
 use crate::sweep::plan::shard_range;
-use crate::sweep::store::{self, Layout, Manifest};
+use crate::sweep::store::{self, Layout, Manifest, Problem, ScanOptions, ScanResult, Verify};
+use crate::sweep::tables::TableKind;
 
 /// Arguments of `status`.
 #[derive(Debug, clap::Args)]
@@ -18,6 +21,10 @@ pub(crate) struct StatusArgs {
     /// Machine-readable JSON on stdout.
     #[arg(long)]
     json: bool,
+    /// Hash every part of every table against its checksum record (reads every byte; without
+    /// it only lengths are checked).
+    #[arg(long)]
+    verify: bool,
 }
 
 /// Compact `--array=` list: `0,2-4,7`.
@@ -46,45 +53,126 @@ pub(crate) fn run(a: &StatusArgs) -> Result<(), Failure> {
     if n == 0 {
         return Err(Failure::Input("--shards must be ≥ 1".into()));
     }
-    let sc = store::scan(&layout, m.total, &m.spec_hash, false)
-        .map_err(|e| Failure::Engine(e.into()))?;
-    let count = |b: &store::Bits| -> Vec<u64> {
-        (0..n)
-            .map(|i| {
-                let r = shard_range(m.total, i, n);
-                b.count_range(r.start, r.end)
-            })
-            .collect()
+    let o = ScanOptions {
+        repair: false,
+        verify: if a.verify { Verify::Full } else { Verify::Size },
+        move_stray: false,
     };
-    let done = count(&sc.done);
-    let failed = count(&sc.failed);
+    let sc = store::scan_with(&layout, m.total, &m.spec_hash, &o)
+        .map_err(|e| Failure::Engine(e.into()))?;
+    let (rows, todo) = shard_rows(&m, &sc, n);
+    let array = array_list(&todo);
+    let actions = actions(&a.dir, &sc, &array);
+    let all_done = sc.n_done == m.total;
+    let clean = sc.duplicates == 0 && sc.stray.is_empty() && sc.damaged.is_empty();
+    if a.json {
+        return print_json(&serde_json::json!({
+            "name": m.name, "spec_hash": m.spec_hash, "total_runs": m.total,
+            "done": sc.n_done, "failed": sc.n_failed, "missing": m.total - sc.n_done,
+            "all_done": all_done, "clean": clean, "complete": all_done && clean,
+            "verified": if sc.hashed { "blake3" } else { "length" },
+            "parts": sc.parts.len(), "duplicate_rows": sc.duplicates,
+            "redundant_parts": sc.redundant, "damaged_parts": sc.quarantined,
+            "damaged": sc.damaged, "orphan_parts": sc.orphans, "stray_files": sc.stray,
+            "unverified_parts": sc.unverified.len(),
+            "tables": tables_json(&sc), "actions": actions,
+            "shards": rows, "array": array,
+        }));
+    }
+    print_text(&m, &sc, &rows, &actions);
+    if todo.is_empty() && clean {
+        outln!("complete");
+    } else if !todo.is_empty() {
+        outln!("--array={array}");
+    }
+    Ok(())
+}
+
+/// Per-shard JSON rows and the shards with missing runs.
+fn shard_rows(m: &Manifest, sc: &ScanResult, n: u64) -> (Vec<serde_json::Value>, Vec<u64>) {
     let mut rows = Vec::new();
     let mut todo = Vec::new();
     for i in 0..n {
         let r = shard_range(m.total, i, n);
         let runs = r.end - r.start;
-        let d = done[i as usize];
-        let missing = runs - d;
-        if missing > 0 {
+        let d = sc.done.count_range(r.start, r.end);
+        let f = sc.failed.count_range(r.start, r.end);
+        if runs > d {
             todo.push(i);
         }
         rows.push(serde_json::json!({
             "shard": i, "start": r.start, "end": r.end, "runs": runs,
-            "done": d, "ok": d - failed[i as usize], "failed": failed[i as usize], "missing": missing,
+            "done": d, "ok": d - f, "failed": f, "missing": runs - d,
         }));
     }
-    let total_done = sc.n_done;
-    let array = array_list(&todo);
-    if a.json {
-        return print_json(&serde_json::json!({
-            "name": m.name, "spec_hash": m.spec_hash, "total_runs": m.total,
-            "done": total_done, "failed": sc.n_failed, "missing": m.total - total_done,
-            "complete": total_done == m.total,
-            "parts": sc.parts.len(), "duplicate_rows": sc.duplicates,
-            "damaged_parts": sc.quarantined, "orphan_parts": sc.orphans,
-            "shards": rows, "array": array,
-        }));
+    (rows, todo)
+}
+
+/// Per table: committed parts, damaged (by problem), orphans, stray files.
+fn tables_json(sc: &ScanResult) -> serde_json::Value {
+    let mut out = serde_json::Map::new();
+    for t in TableKind::COMMIT_ORDER.iter().rev() {
+        let t = t.as_str();
+        let prefix = format!("{t}/");
+        let pick = |v: &[String]| -> Vec<String> {
+            v.iter()
+                .filter_map(|x| x.strip_prefix(&prefix).map(str::to_string))
+                .collect()
+        };
+        let damaged: Vec<&store::Damage> = sc.damaged.iter().filter(|d| d.table == t).collect();
+        let missing = damaged
+            .iter()
+            .filter(|d| d.problem == Problem::Missing)
+            .count();
+        out.insert(
+            t.into(),
+            serde_json::json!({
+                "damaged": damaged, "missing_parts": missing,
+                "orphans": pick(&sc.orphans), "stray": pick(&sc.stray),
+            }),
+        );
     }
+    serde_json::Value::Object(out)
+}
+
+/// What to do about each finding, one line each.
+fn actions(dir: &Path, sc: &ScanResult, array: &str) -> Vec<String> {
+    let d = dir.display();
+    let mut v = Vec::new();
+    if !sc.damaged.is_empty() {
+        v.push(format!(
+            "{} damaged batch(es): rerun the sweep's `gearsweep run … --out {d}`; it moves them to {d}/.quarantine/ and recomputes their runs",
+            sc.damaged.len()
+        ));
+    }
+    if sc.duplicates > 0 {
+        v.push(format!(
+            "{} runs are held by two parts (readers see them twice): run `gearsweep compact {d}` (one row per run; redundant parts to {d}/.quarantine/)",
+            sc.duplicates
+        ));
+    }
+    if !sc.stray.is_empty() {
+        v.push(format!(
+            "{} stray file(s) in the table folders (readers may fail on them or read their rows twice): move them out, or run `gearsweep compact {d}` (moves them to {d}/.quarantine/)",
+            sc.stray.len()
+        ));
+    }
+    if !sc.orphans.is_empty() {
+        v.push(format!(
+            "{} channel part(s) without a runs part (a batch being committed, or cut off by a kill): join on run_id to ignore them; the next `run` recomputes their batch and quarantines them after {} min",
+            sc.orphans.len(),
+            store::ORPHAN_AGE.as_secs() / 60
+        ));
+    }
+    if !array.is_empty() {
+        v.push(format!(
+            "runs missing: rerun the sweep into {d} (shards --array={array})"
+        ));
+    }
+    v
+}
+
+fn print_text(m: &Manifest, sc: &ScanResult, rows: &[serde_json::Value], actions: &[String]) {
     outln!(
         "sweep {} (spec hash {}): {} runs",
         m.name,
@@ -92,11 +180,13 @@ pub(crate) fn run(a: &StatusArgs) -> Result<(), Failure> {
         m.total
     );
     outln!(
-        "done {} ({} failed), missing {}, {} runs parts",
-        total_done,
+        "done {} ({} failed), missing {}, {} runs parts, {} duplicate rows (parts checked by {})",
+        sc.n_done,
         sc.n_failed,
-        m.total - total_done,
-        sc.parts.len()
+        m.total - sc.n_done,
+        sc.parts.len(),
+        sc.duplicates,
+        if sc.hashed { "blake3" } else { "length" }
     );
     for r in rows.iter().take(64) {
         outln!(
@@ -108,16 +198,25 @@ pub(crate) fn run(a: &StatusArgs) -> Result<(), Failure> {
             r["missing"]
         );
     }
-    if !sc.quarantined.is_empty() {
+    for d in &sc.damaged {
+        outln!("damaged: {}/{}: {}", d.table, d.part, d.problem);
+    }
+    for p in &sc.redundant {
+        outln!("duplicate: runs/{p}: every row is also in another part");
+    }
+    for f in &sc.stray {
+        outln!("stray: {f}");
+    }
+    for f in sc.orphans.iter().take(16) {
+        outln!("orphan: {f}");
+    }
+    if !sc.unverified.is_empty() {
         outln!(
-            "damaged parts (quarantined by the next run): {}",
-            sc.quarantined.join(", ")
+            "{} runs parts have no checksum record (written by an older engine): lengths and hashes not checked",
+            sc.unverified.len()
         );
     }
-    if todo.is_empty() {
-        outln!("complete");
-    } else {
-        outln!("--array={array}");
+    for a in actions {
+        outln!("action: {a}");
     }
-    Ok(())
 }

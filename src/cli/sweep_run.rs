@@ -120,7 +120,11 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
     // The run function: the one line that changes when the solver lands.
     let simulate = &crate::post::run::simulate;
     let s = runner::run_shard(&plan, &layout, opts, simulate, &reporter).map_err(|e| match e {
-        EngineError::Store(e @ (StoreError::WrongSweep { .. } | StoreError::NotADataset(_))) => {
+        EngineError::Store(
+            e @ (StoreError::WrongSweep { .. }
+            | StoreError::LayoutMismatch { .. }
+            | StoreError::NotADataset(_)),
+        ) => {
             Failure::Input(e.to_string())
         }
         e => Failure::Engine(e.into()),

@@ -203,9 +203,16 @@ where
     E: std::fmt::Display,
 {
     let t0 = Instant::now();
-    store::open_dataset(layout, plan, opts.resume)?;
+    store::open_dataset(layout, plan, opts.shard.count, opts.resume)?;
     let range = plan.shard_range(opts.shard.index, opts.shard.count);
-    let sc = store::scan(layout, plan.total(), plan.spec_hash(), true)?;
+    // The shard's own parts are hashed (a damaged batch is quarantined and recomputed now);
+    // other shards' parts get the cheap length check.
+    let o = store::ScanOptions {
+        repair: true,
+        verify: store::Verify::Range(range.clone()),
+        move_stray: false,
+    };
+    let sc = store::scan_with(layout, plan.total(), plan.spec_hash(), &o)?;
     let failed_before = sc.failed.count_range(range.start, range.end);
     let already = sc.done.count_range(range.start, range.end);
     let todo = (range.end - range.start) - already;

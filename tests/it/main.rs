@@ -12,4 +12,5 @@ mod ring;
 mod schema;
 mod simulate;
 mod start;
+mod store;
 mod sweep;

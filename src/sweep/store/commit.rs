@@ -7,6 +7,7 @@ use std::io;
 use std::path::Path;
 use std::time::SystemTime;
 
+use super::checksum::{BatchRecord, PartSum, checksum_dir, write_record};
 use super::{
     EncodeError, Layout, Manifest, ORPHAN_AGE, RunRecord, Schemas, StoreError, encode_channels,
     encode_runs, io_err, parquet_bytes,
@@ -19,18 +20,25 @@ pub fn part_name(shard: u64, batch: u64, first: u64, last: u64) -> String {
     format!("part-s{shard:05}-b{batch:09}-g{first:012}-{last:012}.parquet")
 }
 
-/// (shard, batch, first, last) of a part name.
+/// (shard, batch, first, last) of a part name; `None` for any other name, including a name
+/// that parses but is not spelled exactly as [`part_name`] writes it (so a hand-made copy such
+/// as `part-s0-b0-g0-3.parquet` is a stray file, not a part).
 pub fn parse_part_name(name: &str) -> Option<(u64, u64, u64, u64)> {
     let s = name.strip_prefix("part-s")?.strip_suffix(".parquet")?;
     let (shard, rest) = s.split_once("-b")?;
     let (batch, rest) = rest.split_once("-g")?;
     let (first, last) = rest.split_once('-')?;
-    Some((
+    let digits = |t: &str| !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit());
+    if ![shard, batch, first, last].iter().all(|t| digits(t)) {
+        return None;
+    }
+    let v = (
         shard.parse().ok()?,
         batch.parse().ok()?,
         first.parse().ok()?,
         last.parse().ok()?,
-    ))
+    );
+    (part_name(v.0, v.1, v.2, v.3) == name).then_some(v)
 }
 
 pub(super) fn fsync_dir(dir: &Path) -> Result<(), StoreError> {
@@ -99,15 +107,18 @@ pub fn create_exclusive(layout: &Layout, dest: &Path, bytes: &[u8]) -> Result<bo
 }
 
 /// Create the folders and the frozen spec of a new dataset, or check that an existing one
-/// belongs to this sweep. `require_existing` is `--resume`. Returns whether it existed.
+/// belongs to this sweep and this layout (batch size, shard count: [`check_manifest`]).
+/// `shard_count` is the split this process runs under (1 without sharding); a new dataset
+/// records it. `require_existing` is `--resume`. Returns whether it existed.
 pub fn open_dataset(
     layout: &Layout,
     plan: &Plan,
+    shard_count: u64,
     require_existing: bool,
 ) -> Result<bool, StoreError> {
     let existed = layout.manifest().exists();
     if existed {
-        check_manifest(layout, plan)?;
+        check_manifest(layout, plan, shard_count)?;
     } else {
         if require_existing {
             return Err(StoreError::NotADataset(format!(
@@ -122,6 +133,7 @@ pub fn open_dataset(
         layout.staging(),
         layout.status(),
         layout.quarantine(),
+        checksum_dir(layout),
         layout.table(TableKind::Runs),
         layout.table(TableKind::Spectra),
         layout.table(TableKind::Timeseries),
@@ -130,11 +142,13 @@ pub fn open_dataset(
     }
     remove_old_staging(layout);
     if !existed {
-        let m = serde_json::to_string_pretty(&Manifest::of(plan)).expect("manifest serialises");
+        let mut m = Manifest::of(plan);
+        m.shard_count = Some(shard_count);
+        let m = serde_json::to_string_pretty(&m).expect("manifest serialises");
         create_exclusive(layout, &layout.manifest(), m.as_bytes())?;
         // Two processes creating the folder at once: the first manifest linked in wins; check
-        // it is this sweep's.
-        check_manifest(layout, plan)?;
+        // it is this sweep's, with this layout.
+        check_manifest(layout, plan, shard_count)?;
     }
     let frozen_path = layout.root.join("sweep.toml");
     if !frozen_path.exists() {
@@ -149,8 +163,11 @@ pub fn open_dataset(
     Ok(existed)
 }
 
-/// The dataset's manifest names this plan's spec hash, else [`StoreError::WrongSweep`].
-fn check_manifest(layout: &Layout, plan: &Plan) -> Result<(), StoreError> {
+/// The dataset's manifest names this plan's spec hash (else [`StoreError::WrongSweep`]), its
+/// batch size and its shard count (else [`StoreError::LayoutMismatch`]): part names and batch
+/// boundaries follow from both, so a process with another layout would commit parts holding
+/// runs that parts of the dataset's layout already hold (every reader would see them twice).
+fn check_manifest(layout: &Layout, plan: &Plan, shard_count: u64) -> Result<(), StoreError> {
     let m = Manifest::read(layout)?;
     if m.spec_hash != plan.spec_hash() {
         return Err(StoreError::WrongSweep {
@@ -159,7 +176,31 @@ fn check_manifest(layout: &Layout, plan: &Plan) -> Result<(), StoreError> {
             hash: m.spec_hash,
         });
     }
-    Ok(())
+    let dir = layout.root.display().to_string();
+    if m.batch_size != plan.output().batch_size {
+        return Err(StoreError::LayoutMismatch {
+            dir,
+            what: "output.batch_size".into(),
+            dataset: m.batch_size.to_string(),
+            this: plan.output().batch_size.to_string(),
+            how: format!(
+                "set `batch_size = {}` in [output] of the sweep file to continue this dataset, or use another --out",
+                m.batch_size
+            ),
+        });
+    }
+    match m.shard_count {
+        Some(n) if n != shard_count => Err(StoreError::LayoutMismatch {
+            dir,
+            what: "shard count".into(),
+            dataset: n.to_string(),
+            this: shard_count.to_string(),
+            how: format!(
+                "run with `--shard I/{n}` (or `--shards {n}`) to continue this dataset, or use another --out"
+            ),
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// A folder without a manifest may be used for a new dataset if it is absent, empty, or holds
@@ -167,13 +208,14 @@ fn check_manifest(layout: &Layout, plan: &Plan) -> Result<(), StoreError> {
 /// frozen spec once renamed in); `.logs` and `.slurm` are written by `gearsweep slurm` before
 /// the first task runs.
 fn check_new_folder(layout: &Layout) -> Result<(), StoreError> {
-    const OURS: [&str; 10] = [
+    const OURS: [&str; 11] = [
         "runs",
         "spectra",
         "timeseries",
         ".staging",
         ".status",
         ".quarantine",
+        ".checksums",
         ".logs",
         ".slurm",
         "sweep.toml",
@@ -214,8 +256,8 @@ fn remove_old_staging(layout: &Layout) {
     }
 }
 
-/// Commit one batch of runs (ordered by grid index): spectra and time-series parts first, the
-/// runs part last.
+/// Commit one batch of runs (ordered by grid index): spectra and time-series parts first, then
+/// the batch's checksum record ([`BatchRecord`]), the runs part last.
 pub fn commit_batch(
     layout: &Layout,
     s: &Schemas,
@@ -226,6 +268,10 @@ pub fn commit_batch(
         path: name.to_string(),
         source,
     };
+    let mut record = BatchRecord {
+        part: name.to_string(),
+        ..Default::default()
+    };
     for kind in TableKind::COMMIT_ORDER {
         let batch = match kind {
             TableKind::Runs => Some(encode_runs(s, recs).map_err(enc)?),
@@ -235,6 +281,12 @@ pub fn commit_batch(
         match batch {
             Some(b) => {
                 let bytes = parquet_bytes(s, kind, &[b], &[]).map_err(enc)?;
+                record
+                    .tables
+                    .insert(kind.as_str().into(), PartSum::of(&bytes));
+                if kind == TableKind::Runs {
+                    write_record(layout, &record)?;
+                }
                 commit_file(layout, &dest, &bytes)?;
             }
             None => {
@@ -258,5 +310,9 @@ mod tests {
         assert_eq!(parse_part_name(&n), Some((3, 17, 1088, 1151)));
         assert!(part_name(0, 2, 128, 191) < part_name(0, 10, 640, 703));
         assert!(parse_part_name("part-x.parquet").is_none());
+        // Spelled otherwise than `part_name` writes it: a stray copy, not a part.
+        assert!(parse_part_name("part-s0-b17-g1088-1151.parquet").is_none());
+        assert!(parse_part_name(&format!("{n}.bak")).is_none());
+        assert!(parse_part_name(&n.replace("-g", "-g+")).is_none());
     }
 }

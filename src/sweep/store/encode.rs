@@ -388,6 +388,7 @@ mod tests {
             total: 2,
             batch_size: 2,
             shards: None,
+            shard_count: None,
             schema_version: tables::TABLE_SCHEMA_VERSION,
             model_version: crate::MODEL_VERSION.into(),
             engine_version: env!("CARGO_PKG_VERSION").into(),

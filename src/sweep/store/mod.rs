@@ -16,6 +16,7 @@
 //! (part names, durable file placement, opening a dataset, committing a batch), `scan` (the
 //! committed state: done and failed runs, quarantine, orphans), `compact` (merging small parts).
 
+mod checksum;
 mod commit;
 mod compact;
 mod encode;
@@ -29,12 +30,16 @@ use crate::post::record::RunOutput;
 use crate::sweep::plan::Plan;
 use crate::sweep::tables::{self, TableKind};
 
+pub use checksum::{BatchRecord, PartSum, checksum_dir};
 pub use commit::{
     commit_batch, commit_file, create_exclusive, open_dataset, parse_part_name, part_name,
 };
 pub use compact::{CompactReport, compact};
 pub use encode::{EncodeError, Schemas, encode_channels, encode_runs, parquet_bytes};
-pub use scan::{Bits, ORPHAN_AGE, PartInfo, ScanResult, read_part, scan};
+pub use scan::{
+    Bits, Damage, ORPHAN_AGE, PartInfo, Problem, ScanOptions, ScanResult, Verify, read_part, scan,
+    scan_with,
+};
 
 /// Errors of the store.
 #[derive(Debug, thiserror::Error)]
@@ -73,6 +78,20 @@ pub enum StoreError {
         name: String,
         /// Its spec hash.
         hash: String,
+    },
+    /// A `run` whose layout (batch size, shard count) differs from the dataset's.
+    #[error("{dir}: {what} is {this} here but {dataset} in the dataset (sweep.json); {how}")]
+    LayoutMismatch {
+        /// Folder.
+        dir: String,
+        /// What differs.
+        what: String,
+        /// The dataset's value.
+        dataset: String,
+        /// This run's value.
+        this: String,
+        /// How to proceed.
+        how: String,
     },
     /// `--resume` without a dataset, or a folder that is not a dataset.
     #[error("{0}")]
@@ -148,6 +167,12 @@ pub struct Manifest {
     pub batch_size: u64,
     /// Shard count of the sweep file (`[output] shards`), if any.
     pub shards: Option<u64>,
+    /// Shard count the dataset was created with (`--shard I/N`, `--shards N`; 1 without
+    /// sharding): batch boundaries and part names follow from it and the batch size, so a
+    /// `run` with another count is refused. Absent in manifests that predate the field (not
+    /// checked then).
+    #[serde(default)]
+    pub shard_count: Option<u64>,
     /// Dataset schema version.
     pub schema_version: u32,
     /// Model version.
@@ -173,6 +198,7 @@ impl Manifest {
             total: plan.total(),
             batch_size: plan.output().batch_size,
             shards: plan.output().shards,
+            shard_count: None,
             schema_version: tables::TABLE_SCHEMA_VERSION,
             model_version: crate::MODEL_VERSION.into(),
             engine_version: env!("CARGO_PKG_VERSION").into(),
