@@ -258,12 +258,13 @@ fn stray_files_are_reported_and_moved_out_by_compact() {
     let sp = part_files(&r, "spectra");
     std::fs::copy(&sp[0], r.join("spectra/part-s0-b0-g0-3.parquet")).unwrap();
     let st = status(&r, &[]);
-    let stray: Vec<String> = st["stray_files"]
+    let mut stray: Vec<String> = st["stray_files"]
         .as_array()
         .unwrap()
         .iter()
         .map(|v| v.as_str().unwrap().to_string())
         .collect();
+    stray.sort();
     assert_eq!(
         stray,
         [
@@ -295,10 +296,11 @@ fn stray_files_are_reported_and_moved_out_by_compact() {
 #[test]
 fn deleted_and_truncated_parts_of_every_table_are_found_and_recomputed() {
     let dir = tempfile::tempdir().unwrap();
-    let f = sweep(dir.path(), "d.toml", 2);
+    let f = sweep(dir.path(), "d.toml", 1);
     let (r, want) = reference(dir.path(), &f);
     let damage = |d: &Path| {
-        // Batch 2k + 1 of table k deleted, batch 2k truncated (distinct batches).
+        // One run per batch: batch 2k + 1 of table k deleted, batch 2k truncated (six distinct
+        // batches).
         for (k, t) in TABLES.iter().enumerate() {
             let p = part_files(d, t);
             std::fs::remove_file(&p[2 * k + 1]).unwrap();
@@ -312,7 +314,7 @@ fn deleted_and_truncated_parts_of_every_table_are_found_and_recomputed() {
     damage(&c);
     let st = status(&r, &[]);
     assert_eq!(st["complete"], false, "{st}");
-    assert_eq!(st["missing"], 2 * 2 + 4 * 2, "{st}");
+    assert_eq!(st["missing"], 6, "{st}");
     for t in ["spectra", "timeseries"] {
         let d = &st["tables"][t];
         assert_eq!(d["missing_parts"], 1, "{t}: {st}");
@@ -327,7 +329,7 @@ fn deleted_and_truncated_parts_of_every_table_are_found_and_recomputed() {
     let out = ok(&["compact", s(&c)]);
     assert!(out.contains("quarantined damaged part"), "{out}");
     let got = all_rows(&c);
-    assert_eq!(got[0].len(), 12 - 2 - 2 * 2 * 2);
+    assert_eq!(got[0].len(), 12 - 6);
     for (g, w) in got.iter().zip(&want) {
         for (k, v) in g {
             assert_eq!(Some(v), w.get(k));

@@ -15,7 +15,8 @@ use std::fs;
 use std::io::{self, Read};
 use std::path::{Path, PathBuf};
 
-use super::{Layout, StoreError, commit_file, io_err};
+use super::commit::place;
+use super::{Layout, StoreError, io_err};
 use crate::sweep::tables::TableKind;
 
 /// Length and hash of one part file.
@@ -84,12 +85,13 @@ fn record_name(rec: &BatchRecord) -> String {
     format!("{}.{h}.json", rec.part)
 }
 
-/// Durably place the record of a batch (before its runs part is renamed in).
+/// Place the record of a batch (before its runs part is renamed in; fsynced, its folder not:
+/// see [`place`]).
 pub fn write_record(layout: &Layout, rec: &BatchRecord) -> Result<(), StoreError> {
     let dir = checksum_dir(layout);
     fs::create_dir_all(&dir).map_err(io_err(&dir))?;
     let text = serde_json::to_string(rec).expect("record serialises");
-    commit_file(layout, &dir.join(record_name(rec)), text.as_bytes())
+    place(layout, &dir.join(record_name(rec)), text.as_bytes(), false)
 }
 
 /// One record file on disk.

@@ -58,6 +58,18 @@ pub(super) fn unique_suffix() -> String {
 /// Durably place `bytes` at `dest`: write to `.staging/` under a unique name, fsync, rename,
 /// fsync the destination folder.
 pub fn commit_file(layout: &Layout, dest: &Path, bytes: &[u8]) -> Result<(), StoreError> {
+    place(layout, dest, bytes, true)
+}
+
+/// [`commit_file`], with the fsync of the destination folder only when `sync_dir`. A checksum
+/// record skips it: the runs part renamed in after it fsyncs its own folder, and a record
+/// whose name a power loss drops leaves its part "unverified", never lost.
+pub(super) fn place(
+    layout: &Layout,
+    dest: &Path,
+    bytes: &[u8],
+    sync_dir: bool,
+) -> Result<(), StoreError> {
     use std::io::Write;
     let staging = layout.staging();
     let fname = dest
@@ -76,7 +88,7 @@ pub fn commit_file(layout: &Layout, dest: &Path, bytes: &[u8]) -> Result<(), Sto
         f.sync_all().map_err(io_err(&tmp))?;
     }
     fs::rename(&tmp, dest).map_err(io_err(dest))?;
-    if let Some(d) = dest.parent() {
+    if let Some(d) = dest.parent().filter(|_| sync_dir) {
         fsync_dir(d)?;
     }
     Ok(())
