@@ -163,7 +163,8 @@ def disk_full(exe, sweep, work, ref):
     largest = max(p.stat().st_size for t in TABLES for p in parts(Path(work) / "ref", t))
 
     def limit():
-        resource.setrlimit(resource.RLIMIT_FSIZE, (3 * largest, 3 * largest))
+        # Per file: just below the largest part, so its write fails.
+        resource.setrlimit(resource.RLIMIT_FSIZE, (largest - 1, largest - 1))
     p = subprocess.run([exe, "run", sweep, "--out", d, "--threads", "1", "--quiet"],
                        preexec_fn=limit, capture_output=True)
     if p.returncode == 0:

@@ -151,7 +151,10 @@ fn part_files(dir: &Path, table: &str) -> Vec<PathBuf> {
 #[test]
 fn a_run_with_another_batch_size_or_shard_split_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let (f4, f3) = (sweep(dir.path(), "b4.toml", 4), sweep(dir.path(), "b3.toml", 3));
+    let (f4, f3) = (
+        sweep(dir.path(), "b4.toml", 4),
+        sweep(dir.path(), "b3.toml", 3),
+    );
     let (_, want) = reference(dir.path(), &f4);
     // Another batch size (same spec hash) into a dataset: refused, nothing written.
     let out = dir.path().join("batch");
@@ -276,10 +279,16 @@ fn stray_files_are_reported_and_moved_out_by_compact() {
         "{st}"
     );
     assert_eq!(st["complete"], false);
-    assert_eq!(st["tables"]["spectra"]["stray"][0], "part-s0-b0-g0-3.parquet");
+    assert_eq!(
+        st["tables"]["spectra"]["stray"][0],
+        "part-s0-b0-g0-3.parquet"
+    );
     let text = ok(&["status", s(&r)]);
     assert!(text.contains("stray: runs/notes.txt"), "{text}");
-    assert!(text.contains("action:") && text.contains("compact"), "{text}");
+    assert!(
+        text.contains("action:") && text.contains("compact"),
+        "{text}"
+    );
     // A `run` leaves the user's files alone; `compact` moves them to .quarantine/.
     ok(&["run", s(&f), "--out", s(&r), "-q"]);
     assert!(r.join("runs/notes.txt").exists());
@@ -324,7 +333,11 @@ fn deleted_and_truncated_parts_of_every_table_are_found_and_recomputed() {
             "{t}: {st}"
         );
     }
-    assert!(st["tables"]["runs"]["damaged"].to_string().contains("length"));
+    assert!(
+        st["tables"]["runs"]["damaged"]
+            .to_string()
+            .contains("length")
+    );
     // compact: exit 0, the damaged batches quarantined, the rest merged.
     let out = ok(&["compact", s(&c)]);
     assert!(out.contains("quarantined damaged part"), "{out}");
@@ -364,10 +377,7 @@ fn a_flipped_bit_is_found_by_the_checksum_and_recomputed() {
     assert_eq!(st["verified"], "blake3");
     let damaged = st["damaged"].as_array().unwrap();
     assert_eq!(damaged.len(), 2, "{st}");
-    assert!(
-        damaged.iter().all(|d| d["problem"] == "checksum"),
-        "{st}"
-    );
+    assert!(damaged.iter().all(|d| d["problem"] == "checksum"), "{st}");
     assert_eq!(st["complete"], false);
     ok(&["compact", s(&c)]);
     let got = all_rows(&c);
@@ -392,14 +402,15 @@ fn disk_full_then_resume_equals_the_uninterrupted_run() {
     let dir = tempfile::tempdir().unwrap();
     let f = sweep(dir.path(), "full.toml", 2);
     let (r, want) = reference(dir.path(), &f);
-    // A limit of about 3 parts of the largest table: a few batches commit, then a write fails.
+    // A file-size limit just below the largest part: the smaller parts commit, the write of
+    // the largest fails (the limit is per file, in 512-byte blocks).
     let largest = TABLES
         .iter()
         .flat_map(|t| part_files(&r, t))
         .map(|p| std::fs::metadata(p).unwrap().len())
         .max()
         .unwrap();
-    let blocks = (3 * largest).div_ceil(512);
+    let blocks = (largest - 1) / 512;
     let out = dir.path().join("full");
     let o = Command::new("sh")
         .arg("-c")
