@@ -185,7 +185,9 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
         runner::run_shard_until(&plan, &layout, opts, simulate, &reporter, &stop).map_err(|e| {
             match e {
                 EngineError::Store(
-                    e @ (StoreError::WrongSweep { .. } | StoreError::NotADataset(_)),
+                    e @ (StoreError::WrongSweep { .. }
+                    | StoreError::LayoutMismatch { .. }
+                    | StoreError::NotADataset(_)),
                 ) => Failure::Input(e.to_string()),
                 e => Failure::Engine(e.into()),
             }

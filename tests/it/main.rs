@@ -14,4 +14,5 @@ mod schema;
 mod signals;
 mod simulate;
 mod start;
+mod store;
 mod sweep;
