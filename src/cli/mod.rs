@@ -155,14 +155,31 @@ pub fn main() -> ExitCode {
             ExitCode::from(2)
         }
         Err(Failure::Engine(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", error_chain(&e));
             ExitCode::from(1)
         }
     }
 }
 
+/// An error and its causes on one line, each cause once: a cause whose text the message
+/// already holds (`path: No space left on device` over the OS error itself) is not repeated.
+fn error_chain(e: &anyhow::Error) -> String {
+    let mut msg = String::new();
+    for c in e.chain() {
+        let t = c.to_string();
+        if msg.contains(&t) {
+            continue;
+        }
+        if !msg.is_empty() {
+            msg.push_str(": ");
+        }
+        msg.push_str(&t);
+    }
+    msg
+}
+
 fn read_text(path: &Path) -> Result<String, Failure> {
-    std::fs::read_to_string(path)
+    crate::sweep::plan::read_fs(path)
         .map_err(|e| Failure::Input(format!("{}: cannot read the file: {e}", path.display())))
 }
 
@@ -171,7 +188,7 @@ pub(crate) fn reader_beside(file: &Path) -> impl Fn(&str) -> Result<String, Stri
     let base = file.parent().map(Path::to_path_buf).unwrap_or_default();
     move |name: &str| {
         let p = base.join(name);
-        std::fs::read_to_string(&p).map_err(|e| format!("{}: {e}", p.display()))
+        crate::sweep::plan::read_fs(&p).map_err(|e| format!("{}: {e}", p.display()))
     }
 }
 
@@ -201,13 +218,8 @@ pub(crate) fn load_system_with(path: &Path, sets: &[(String, String)]) -> Result
 /// count must lie in 1..=runs, so no task is empty.
 pub(crate) fn load_sharded(path: &Path, shards: u64) -> Result<crate::sweep::plan::Plan, Failure> {
     let plan = crate::sweep::plan::Plan::load(path, true)?;
-    if shards == 0 || shards > plan.total().max(1) {
-        return Err(Failure::Input(format!(
-            "--shards {shards}: must lie in 1..={} (the sweep has {} runs)",
-            plan.total().max(1),
-            plan.total()
-        )));
-    }
+    crate::sweep::plan::check_shard_count(shards, plan.total())
+        .map_err(|rule| Failure::Input(format!("--shards {shards}: {rule}")))?;
     Ok(plan)
 }
 

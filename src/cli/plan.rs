@@ -6,9 +6,10 @@
 
 use std::path::PathBuf;
 
+use crate::cli::sweep_run::worker_threads;
 use crate::cli::{Failure, print_json};
 use crate::sweep::estimate;
-use crate::sweep::plan::Plan;
+use crate::sweep::plan::{Plan, check_shard_count};
 use crate::sweep::runner;
 
 /// Wall time after which the calibration starts no further run (it still times at least
@@ -28,7 +29,8 @@ pub(crate) struct PlanArgs {
     /// estimate's threads; no run starts after 10 s once three are done.
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u64).range(0..=256))]
     calibrate: u64,
-    /// Threads the time estimate assumes (default: available cores).
+    /// Threads the time estimate assumes and the calibration runs on (default: available
+    /// cores; at most 4 × the cores and at most the runs, as `run` clamps it).
     #[arg(long)]
     threads: Option<usize>,
     /// Accept a grid of more than 10^9 runs.
@@ -42,14 +44,9 @@ pub(crate) struct PlanArgs {
 pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
     let plan = Plan::load(&a.sweep, a.yes)?;
     let shards = a.shards.or(plan.output().shards).unwrap_or(1);
-    if shards == 0 {
-        return Err(Failure::Input("--shards must be ≥ 1".into()));
-    }
-    let threads = a.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
+    check_shard_count(shards, plan.total())
+        .map_err(|rule| Failure::Input(format!("--shards {shards}: {rule}")))?;
+    let threads = worker_threads(a.threads, plan.total())?;
     let cal = runner::calibrate(
         &plan,
         a.calibrate,

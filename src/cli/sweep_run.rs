@@ -91,6 +91,51 @@ pub(crate) fn select_shard(
     }
 }
 
+/// `--out` names a folder that exists or can be created (created here, after the plan's
+/// checks passed, unless `--resume`, which needs it to exist). Anything else is bad input.
+fn check_out(out: &std::path::Path, resume: bool) -> Result<(), Failure> {
+    let bad = |why: String| Failure::Input(format!("--out {}: {why}", out.display()));
+    match std::fs::metadata(out) {
+        Ok(m) if m.is_dir() => Ok(()),
+        Ok(_) => Err(bad("exists and is not a folder".into())),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound && !resume => {
+            std::fs::create_dir_all(out)
+                .map_err(|e| bad(format!("cannot create the dataset folder: {e}")))
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            Err(bad("--resume needs an existing dataset folder".into()))
+        }
+        Err(e) => Err(bad(format!("cannot use the folder: {e}"))),
+    }
+}
+
+/// Threads per available core that `--threads` may ask for: beyond it workers only contend.
+const THREADS_PER_CORE: usize = 4;
+
+/// The worker threads for `runs` runs: `--threads` (≥ 1), else the available cores; at most
+/// [`THREADS_PER_CORE`] × the available cores and at most `runs` (at least 1). A flag above
+/// either bound is clamped with a warning on stderr.
+pub(crate) fn worker_threads(flag: Option<usize>, runs: u64) -> Result<usize, Failure> {
+    let cores = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let by_runs = usize::try_from(runs.max(1)).unwrap_or(usize::MAX);
+    let Some(asked) = flag else {
+        return Ok(cores.min(by_runs));
+    };
+    if asked == 0 {
+        return Err(Failure::Input("--threads must be ≥ 1".into()));
+    }
+    let cap = (THREADS_PER_CORE * cores).min(by_runs);
+    if asked > cap {
+        eprintln!(
+            "warning: --threads {asked} clamped to {cap} (at most {THREADS_PER_CORE} × the {cores} available cores and at most the {runs} runs to compute)"
+        );
+        return Ok(cap);
+    }
+    Ok(asked)
+}
+
 /// Exit statuses.
 pub(crate) enum Outcome {
     /// All ok.
@@ -102,13 +147,9 @@ pub(crate) enum Outcome {
 pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
     let plan = Plan::load(&a.sweep, a.yes)?;
     let shard = select_shard(a.shard.as_deref(), a.shards, plan.output().shards)?;
-    let threads = match a.threads {
-        Some(0) => return Err(Failure::Input("--threads must be ≥ 1".into())),
-        Some(n) => n,
-        None => std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1),
-    };
+    let in_shard = plan.shard_range(shard.index, shard.count);
+    let threads = worker_threads(a.threads, in_shard.end - in_shard.start)?;
+    check_out(&a.out, a.resume)?;
     let layout = Layout::new(&a.out);
     let label = format!("{} shard {}/{}", plan.name(), shard.index, shard.count);
     let reporter = Reporter::new(&label, a.quiet);
@@ -127,6 +168,15 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
     })?;
     for q in &s.quarantined {
         eprintln!("quarantined damaged part: {q}");
+    }
+    for w in &s.warning_examples {
+        eprintln!("warning: {w}");
+    }
+    if s.warned_now > s.warning_examples.len() as u64 {
+        eprintln!(
+            "warning: {} runs computed now have plausibility warnings in all (column `warnings` of the runs table)",
+            s.warned_now
+        );
     }
     outln!(
         "{label}: {} runs in shard, {} done before, {} computed now ({} failed), {} failed in all, {:.2} s",

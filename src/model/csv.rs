@@ -1,6 +1,7 @@
 //! The small CSV conventions shared by the tabular inputs (`mesh_table.rs`, `ring.rs`):
 //! errors as [`SpecError`] with the column name as key, and the header check (known columns,
-//! no duplicates, required columns present).
+//! no duplicates, required columns present). Until the header has matched, an error quotes
+//! nothing of the file (it may be another file named by mistake).
 
 use crate::source::SpecError;
 
@@ -30,12 +31,18 @@ pub fn header_index(
             }
             Some(c) => index[c] = Some(pos),
             None => {
+                // The field is not quoted: the file may not be a table at all (a path
+                // mistyped onto another file), and its first line is not ours to print.
                 let known: Vec<&str> = columns.iter().map(|c| c.0).collect();
                 return Err(err(
                     file,
                     Some(header_line),
-                    name,
-                    format!("unknown column (known: {})", known.join(", ")),
+                    "header",
+                    format!(
+                        "field {} of the header is not a known column (known: {})",
+                        pos + 1,
+                        known.join(", ")
+                    ),
                 ));
             }
         }

@@ -9,6 +9,7 @@
 //! names (mesh-cycle tables, ring modal table) through a caller-supplied reader, so a `System`
 //! is complete and valid by construction. SI units inside (m, rad, kg, N, s).
 
+use crate::model::check;
 use crate::model::excitation::{self, Contact, Damping, Errors, RingSettings, SolverSettings};
 use crate::model::geometry;
 use crate::model::lumped::{LumpedModel, MeshKind};
@@ -155,6 +156,33 @@ impl System {
     }
 }
 
+/// What the plausibility rules ([`check::plausibility`]) look at in a validated system.
+fn suspects(
+    operating: &Operating,
+    damping: &Damping,
+    contact: &Contact,
+    solver: &SolverSettings,
+    gears: Option<&GearSet>,
+    mesh: &MeshStiffness,
+    planets: usize,
+) -> check::Suspects {
+    let iso_load = match (gears, mesh) {
+        (Some(g), MeshStiffness::Iso { .. }) => {
+            Some(Kinematics::of(g, operating, planets).static_mesh_force / (g.face_width * 1e3))
+        }
+        _ => None,
+    };
+    check::Suspects {
+        sun_speed_rpm: operating.sun_speed_rpm,
+        mesh_damping_ratio: damping.mesh_ratio,
+        bearing_damping_ratio: damping.bearing_ratio,
+        backlash_m: contact.backlash,
+        module_m: gears.map(|g| g.module),
+        transient_decay: solver.transient_decay,
+        iso_tooth_load_n_per_mm: iso_load,
+    }
+}
+
 impl System {
     /// Parse and validate a system file's text. `file` labels error messages; `read` maps a
     /// path named in the file to its text.
@@ -254,6 +282,15 @@ impl System {
         let ring_input =
             RingInput::new(&ring, gears.as_ref(), &material, lumped.ring.radius, &name);
         let ring_model = ring::load(&ring_input, read)?;
+        warnings.extend(check::plausibility(&suspects(
+            &operating,
+            &damping,
+            &contact,
+            &solver,
+            gears.as_ref(),
+            &mesh_stiffness,
+            count,
+        )));
         Ok(Self {
             name,
             raw,

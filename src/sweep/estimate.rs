@@ -273,6 +273,7 @@ mod tests {
             shard: 0,
             axes: vec![toml::Value::Integer(100 * (g as i64 + 1))],
             outcome: Err::<RunOutput, _>("diverged".into()),
+            warnings: Vec::new(),
         };
         (rec, Duration::from_secs_f64(secs))
     }

@@ -4,11 +4,12 @@
 //! `identity` (run ids) → `runner` (rayon pool, isolation, batches) → `store` (commit protocol,
 //! scan, quarantine, compaction) → `estimate` (what `gearsweep plan` reports: shard split,
 //! disk and wall-time estimates), with `tables` (columns and schemas), `keypath` (key-path
-//! get/set on TOML tables), `rng` (counter-based sampling) and `progress` (terminal reporting).
+//! get/set on TOML tables), `index_set` (done and failed runs as intervals), `rng` (counter-based sampling) and `progress` (terminal reporting).
 //! Uses `model`, `solve`, `post`; nothing below uses it. See `docs/SWEEPS.md`.
 
 pub mod estimate;
 pub mod identity;
+pub mod index_set;
 pub mod keypath;
 pub mod plan;
 pub mod progress;

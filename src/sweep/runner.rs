@@ -82,9 +82,16 @@ pub struct Summary {
     pub failed_total: u64,
     /// Parts quarantined by the start-up scan.
     pub quarantined: Vec<String>,
+    /// Runs computed now with plausibility warnings (the `warnings` column).
+    pub warned_now: u64,
+    /// The warnings of the first [`WARNING_EXAMPLES`] of them, `run G: …`.
+    pub warning_examples: Vec<String>,
     /// Seconds.
     pub seconds: f64,
 }
+
+/// Runs whose warnings [`Summary::warning_examples`] spells out.
+pub const WARNING_EXAMPLES: usize = 3;
 
 /// Errors of a sweep run.
 #[derive(Debug, thiserror::Error)]
@@ -167,6 +174,11 @@ where
             shard,
             axes: res.assignment.values,
             outcome,
+            warnings: res
+                .system
+                .as_ref()
+                .map(|s| s.warnings().to_vec())
+                .unwrap_or_default(),
         },
         Err(p) => {
             // The panic may have come from resolving; resolve again for the identity columns.
@@ -184,6 +196,7 @@ where
                 shard,
                 axes,
                 outcome: Err(format!("panic: {}", panic_message(p.as_ref()))),
+                warnings: Vec::new(),
             }
         }
     }
@@ -386,6 +399,13 @@ impl ShardWork<'_> {
             summary.computed += 1;
             if failed {
                 summary.failed_now += 1;
+            }
+            if !rec.warnings.is_empty() {
+                summary.warned_now += 1;
+                if summary.warning_examples.len() < WARNING_EXAMPLES {
+                    let w = format!("run {}: {}", rec.grid_index, rec.warnings.join("; "));
+                    summary.warning_examples.push(w);
+                }
             }
             let k = rec.grid_index / bsize;
             let slot = open

@@ -114,6 +114,13 @@ pub fn runs_status() -> Vec<DocColumn> {
             "why the run failed (null when ok)",
             true,
         ),
+        doc(
+            "warnings",
+            "string",
+            "",
+            "plausibility warnings of the run's system, `; `-separated (empty when none): valid values far outside what the model was built for (docs/SWEEPS.md)",
+            false,
+        ),
     ]
 }
 

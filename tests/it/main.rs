@@ -3,6 +3,7 @@
 //! command.
 
 mod common;
+mod hostile;
 mod info;
 mod modes;
 mod physics;

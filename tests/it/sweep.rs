@@ -446,7 +446,7 @@ fn dataset_layout_footer_metadata_and_spectra() {
     let schema = batches[0].schema();
     let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
     assert_eq!(
-        &names[..7],
+        &names[..8],
         [
             "run_id",
             "grid_index",
@@ -454,12 +454,13 @@ fn dataset_layout_footer_metadata_and_spectra() {
             "planets__count",
             "operating__sun_speed_rpm",
             "status",
-            "error"
+            "error",
+            "warnings"
         ]
     );
     assert_eq!(
         names.len(),
-        7 + gearsweep::post::record::METRIC_COLUMNS.len()
+        8 + gearsweep::post::record::METRIC_COLUMNS.len()
     );
     let meta = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&runs[0]).unwrap())
         .unwrap()

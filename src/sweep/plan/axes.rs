@@ -55,9 +55,10 @@ pub struct AxisColumn {
 /// The values of one axis.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Values {
-    /// Explicit values (already converted to the axis type).
+    /// Explicit values (already converted to the axis type, pairwise distinct).
     List(Vec<Value>),
-    /// `from + i step`, i in 0..n.
+    /// `from + i step`, i in 0..n, computed in floating point (distinct: the step is wider
+    /// than the rounding of the values).
     Range {
         /// First value.
         from: f64,
@@ -65,8 +66,16 @@ pub enum Values {
         step: f64,
         /// Count.
         n: u64,
-        /// All of from, to, step integers: values are integers.
-        int: bool,
+    },
+    /// `from + i step`, i in 0..n, computed in integers (from, to and step all integers; every
+    /// value fits an i64).
+    IntRange {
+        /// First value.
+        from: i64,
+        /// Step (≠ 0).
+        step: i64,
+        /// Count.
+        n: u64,
     },
 }
 
@@ -75,7 +84,7 @@ impl Values {
     pub fn len(&self) -> u64 {
         match self {
             Self::List(v) => v.len() as u64,
-            Self::Range { n, .. } => *n,
+            Self::Range { n, .. } | Self::IntRange { n, .. } => *n,
         }
     }
 
@@ -84,18 +93,34 @@ impl Values {
         self.len() == 0
     }
 
-    /// Value `i`.
+    /// The text of these values in the spec hash. A float range and an integer range whose
+    /// ends are exact as floats keep the form of a range of two floats with an `int` flag, so
+    /// the hash of a sweep with such ranges stays the hash its datasets were written with.
+    pub fn hash_text(&self) -> String {
+        match self {
+            Self::List(v) => format!("List({v:?})"),
+            Self::Range { from, step, n } => {
+                format!("Range {{ from: {from:?}, step: {step:?}, n: {n}, int: false }}")
+            }
+            Self::IntRange { from, step, n } => {
+                let (f, s) = (*from as f64, *step as f64);
+                if f as i64 == *from && s as i64 == *step && f.abs() < 2f64.powi(53) {
+                    format!("Range {{ from: {f:?}, step: {s:?}, n: {n}, int: true }}")
+                } else {
+                    format!("IntRange {{ from: {from}, step: {step}, n: {n} }}")
+                }
+            }
+        }
+    }
+
+    /// Value `i` (< [`Values::len`]).
     pub fn get(&self, i: u64) -> Value {
         match self {
             Self::List(v) => v[i as usize].clone(),
-            Self::Range {
-                from, step, int, ..
-            } => {
-                if *int {
-                    Value::Integer(*from as i64 + i as i64 * *step as i64)
-                } else {
-                    Value::Float(from + i as f64 * step)
-                }
+            Self::Range { from, step, .. } => Value::Float(from + i as f64 * step),
+            // In range by construction: from + (n − 1)·step lies between from and to.
+            Self::IntRange { from, step, .. } => {
+                Value::Integer((i128::from(*from) + i128::from(i) * i128::from(*step)) as i64)
             }
         }
     }
@@ -254,6 +279,9 @@ fn list_values(cx: &Ctx, at: &str, list: &[Value]) -> Result<(Vec<Value>, AxisTy
     Ok((values, ty))
 }
 
+/// Largest number of values of one range.
+const MAX_RANGE_VALUES: u64 = 1_000_000_000_000_000;
+
 fn range_values(cx: &Ctx, at: &str, t: &Table) -> Result<(Values, AxisType), SpecError> {
     for k in t.keys() {
         if !["from", "to", "step"].contains(&k.as_str()) {
@@ -263,31 +291,83 @@ fn range_values(cx: &Ctx, at: &str, t: &Table) -> Result<(Values, AxisType), Spe
             ));
         }
     }
-    let get = |k: &str| -> Result<(f64, bool), SpecError> {
-        let here = format!("{at}.{k}");
+    let get = |k: &str| -> Result<&Value, SpecError> {
         let v = t.get(k).ok_or_else(|| {
             cx.err(
                 at,
                 format!("a range needs `from`, `to` and `step` (missing `{k}`)"),
             )
         })?;
-        let f = num(v).ok_or_else(|| {
-            cx.err(
-                &here,
+        if num(v).is_none() {
+            return Err(cx.err(
+                &format!("{at}.{k}"),
                 format!(
                     "wrong value type: `{k}` must be a number (got {})",
                     v.type_str()
                 ),
-            )
-        })?;
-        if !f.is_finite() {
-            return Err(cx.err(&here, format!("`{k}` must be a finite number (got {f})")));
+            ));
         }
-        Ok((f, matches!(v, Value::Integer(_))))
+        Ok(v)
     };
-    let (from, fi) = get("from")?;
-    let (to, ti) = get("to")?;
-    let (step, si) = get("step")?;
+    match (get("from")?, get("to")?, get("step")?) {
+        (Value::Integer(from), Value::Integer(to), Value::Integer(step)) => {
+            int_range(cx, at, *from, *to, *step)
+        }
+        (from, to, step) => {
+            let f = |v: &Value| num(v).expect("checked a number");
+            float_range(cx, at, f(from), f(to), f(step))
+        }
+    }
+}
+
+/// An integer range, counted in integers (no rounding: `from = 2^62, to = 2^62 + 7,
+/// step = 1` has 8 values).
+fn int_range(
+    cx: &Ctx,
+    at: &str,
+    from: i64,
+    to: i64,
+    step: i64,
+) -> Result<(Values, AxisType), SpecError> {
+    if step == 0 {
+        return Err(cx.err(&format!("{at}.step"), "step must not be zero"));
+    }
+    let span = i128::from(to) - i128::from(from);
+    if span != 0 && span.signum() != i128::from(step.signum()) {
+        return Err(cx.err(
+            &format!("{at}.step"),
+            format!("step {step} has the wrong sign for a range from {from} to {to}"),
+        ));
+    }
+    let n = span / i128::from(step) + 1;
+    if n > i128::from(MAX_RANGE_VALUES) {
+        return Err(cx.err(
+            at,
+            format!("range has too many values ({n}, at most 10^15)"),
+        ));
+    }
+    let n = n as u64;
+    Ok((Values::IntRange { from, step, n }, AxisType::Int))
+}
+
+/// A float range: `from + i·step` for i in 0..n, `to` included when it falls on the step
+/// (within 10⁻⁹ of a step). The step must be wider than the rounding of the values, so no
+/// two values coincide.
+fn float_range(
+    cx: &Ctx,
+    at: &str,
+    from: f64,
+    to: f64,
+    step: f64,
+) -> Result<(Values, AxisType), SpecError> {
+    for (k, v) in [("from", from), ("to", to), ("step", step)] {
+        if !v.is_finite() {
+            return Err(cx.err(
+                &format!("{at}.{k}"),
+                format!("`{k}` must be a finite number (got {v})"),
+            ));
+        }
+    }
     if step == 0.0 {
         return Err(cx.err(&format!("{at}.step"), "step must not be zero"));
     }
@@ -297,25 +377,30 @@ fn range_values(cx: &Ctx, at: &str, t: &Table) -> Result<(Values, AxisType), Spe
             format!("step {step} has the wrong sign for a range from {from} to {to}"),
         ));
     }
+    // Four units in the last place of the largest value: below that, rounding can map two
+    // neighbouring values onto one float.
+    let largest = from.abs().max(to.abs());
+    if step.abs() <= 4.0 * f64::EPSILON * largest {
+        return Err(cx.err(
+            &format!("{at}.step"),
+            format!(
+                "duplicate axis values: step {step} is below the floating-point resolution of values near {largest:e}, neighbouring values would coincide"
+            ),
+        ));
+    }
     let span = (to - from) / step;
     let n = (span + 1e-9 * span.abs().max(1.0)).floor() + 1.0;
     if n.is_nan() || n < 1.0 {
         return Err(cx.err(at, "empty range"));
     }
-    if n > 1e15 {
-        return Err(cx.err(at, format!("range has too many values ({n:e})")));
+    if n > MAX_RANGE_VALUES as f64 {
+        return Err(cx.err(
+            at,
+            format!("range has too many values ({n:e}, at most 10^15)"),
+        ));
     }
-    let int = fi && ti && si;
-    let ty = if int { AxisType::Int } else { AxisType::Float };
-    Ok((
-        Values::Range {
-            from,
-            step,
-            n: n as u64,
-            int,
-        },
-        ty,
-    ))
+    let n = n as u64;
+    Ok((Values::Range { from, step, n }, AxisType::Float))
 }
 
 fn axis_values(cx: &Ctx, at: &str, v: &Value) -> Result<(Values, AxisType), SpecError> {
@@ -333,6 +418,39 @@ fn axis_values(cx: &Ctx, at: &str, v: &Value) -> Result<(Values, AxisType), Spec
             ),
         )),
     }
+}
+
+/// Identity of a list value for the duplicate check (`0.0` and `-0.0` are one value).
+fn value_key(v: &Value) -> String {
+    match v {
+        Value::Float(f) if *f == 0.0 => "f0".into(),
+        Value::Float(f) => format!("f{}", f.to_bits()),
+        Value::Integer(i) => format!("i{i}"),
+        Value::String(s) => format!("s{s}"),
+        other => format!("o{other}"),
+    }
+}
+
+/// The first repeated tuple of zipped columns (one column for a plain axis): `(i, j)` with
+/// i < j and tuple j equal to tuple i. Ranges never repeat a value, so a group with a range
+/// column has distinct tuples.
+fn first_duplicate(columns: &[&Values]) -> Option<(u64, u64)> {
+    let lists: Vec<&Vec<Value>> = columns
+        .iter()
+        .map(|c| match c {
+            Values::List(v) => Some(v),
+            _ => None,
+        })
+        .collect::<Option<_>>()?;
+    let n = lists.first()?.len();
+    let mut seen: HashMap<String, u64> = HashMap::with_capacity(n);
+    for j in 0..n {
+        let key: Vec<String> = lists.iter().map(|l| value_key(&l[j])).collect();
+        if let Some(i) = seen.insert(key.join("\u{1f}"), j as u64) {
+            return Some((i, j as u64));
+        }
+    }
+    None
 }
 
 /// The varied columns and the digits of the product, in product order.
@@ -425,6 +543,15 @@ impl Builder<'_> {
         let at = format!("axes.{key}");
         self.claim(key, &at)?;
         let (values, ty) = axis_values(self.cx, &at, v)?;
+        if let Some((i, j)) = first_duplicate(&[&values]) {
+            return Err(self.cx.err(
+                &format!("{at}[{j}]"),
+                format!(
+                    "duplicate axis value: value {j} of axis `{key}` equals value {i} ({}); each value of an axis must be distinct, or its runs repeat",
+                    values.get(j)
+                ),
+            ));
+        }
         self.check_applies(key, &at, values.get(0))?;
         let c = self.push_column(key, ty);
         self.dims.push(Dim::Grid {
@@ -462,6 +589,15 @@ impl Builder<'_> {
             self.check_applies(key, &at, values.get(0))?;
             cols.push(self.push_column(key, ty));
             vals.push(values);
+        }
+        if let Some((i, j)) = first_duplicate(&vals.iter().collect::<Vec<_>>()) {
+            let first = &group.0[0].0;
+            return Err(self.cx.err(
+                &format!("zip[{g}].{first}[{j}]"),
+                format!(
+                    "duplicate zipped values: entry {j} of [[zip]] group {g} equals entry {i} in every axis; each entry must be distinct, or its runs repeat"
+                ),
+            ));
         }
         self.dims.push(Dim::Grid {
             columns: cols,

@@ -32,7 +32,7 @@ use crate::sweep::spec::{self, RawOutput, RawSweep};
 pub use axes::{AxisColumn, AxisType, Dim, Dist, Values, column_name, unit_of};
 pub use base::raw_from_table;
 pub use index::{Assignment, Resolved};
-pub use shard::{shard_of, shard_range};
+pub use shard::{MAX_SHARDS, check_shard_count, shard_of, shard_range};
 
 /// Largest grid accepted without `--yes`.
 pub const MAX_RUNS_WITHOUT_YES: u64 = 1_000_000_000;
@@ -45,9 +45,39 @@ pub const DEFAULT_BATCH_SIZE: u64 = 64;
 /// serve the texts from memory.
 pub type ReadFile<'a> = dyn Fn(&Path) -> std::io::Result<String> + 'a;
 
-/// The filesystem [`ReadFile`].
+/// Largest input file read (sweep file, system file, the tables a system names), bytes.
+pub const MAX_INPUT_BYTES: u64 = 64 << 20;
+
+/// The filesystem [`ReadFile`]: a regular file of at most [`MAX_INPUT_BYTES`], as UTF-8.
+/// Devices, FIFOs and folders are refused before they are opened (reading `/dev/zero` or a
+/// FIFO would never end). Absolute paths and `..` are allowed (a system may name a table
+/// shared by several projects); the errors name the path and never quote the content.
 pub fn read_fs(path: &Path) -> std::io::Result<String> {
-    std::fs::read_to_string(path)
+    use std::io::{Error, ErrorKind, Read};
+    let meta = std::fs::metadata(path)?;
+    if !meta.is_file() {
+        return Err(Error::new(
+            ErrorKind::InvalidInput,
+            "not a regular file (a folder, device or FIFO)",
+        ));
+    }
+    let too_big = || {
+        Error::new(
+            ErrorKind::InvalidData,
+            format!("larger than the input limit of {MAX_INPUT_BYTES} bytes"),
+        )
+    };
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(too_big());
+    }
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(too_big());
+    }
+    String::from_utf8(bytes).map_err(|_| Error::new(ErrorKind::InvalidData, "not UTF-8 text"))
 }
 
 /// The reader [`crate::model::system::System::from_raw`] takes: a name as written in the
@@ -223,7 +253,7 @@ impl Plan {
             match d {
                 Dim::Grid { columns, values } => {
                     for (c, v) in columns.iter().zip(values) {
-                        s.push_str(&format!("{}:{:?};", self.columns[*c].key, v));
+                        s.push_str(&format!("{}:{};", self.columns[*c].key, v.hash_text()));
                     }
                 }
                 Dim::Random {
@@ -301,9 +331,12 @@ fn output_spec(cx: &Ctx, o: &RawOutput) -> Result<OutputSpec, SpecError> {
     };
     let shards = match o.shards {
         None => None,
-        Some(s) if s >= 1 => Some(s as u64),
+        Some(s) if (1..=MAX_SHARDS as i64).contains(&s) => Some(s as u64),
         Some(s) => {
-            return Err(cx.err("output.shards", format!("must be an integer ≥ 1 (got {s})")));
+            return Err(cx.err(
+                "output.shards",
+                format!("must be an integer in 1..={MAX_SHARDS} (got {s})"),
+            ));
         }
     };
     Ok(OutputSpec {
@@ -428,6 +461,79 @@ mod tests {
             plan("[axes]\n\"operating.sun_speed_rpm\" = { from = 7000, to = 100, step = -10 }\n")
                 .unwrap();
         assert_eq!(p.total, 691);
+    }
+
+    #[test]
+    fn integer_ranges_are_counted_in_integers() {
+        // Beyond 2^53 the ends round to one float: counted in floats this range had 1 value.
+        let p = plan(
+            "[axes]\n\"solver.steps_per_mesh_cycle\" = { from = 9223372036854775800, to = 9223372036854775807, step = 1 }\n",
+        )
+        .unwrap();
+        assert_eq!(p.total, 8);
+        let values: Vec<Value> = (0..8).map(|i| p.assignment(i).values[0].clone()).collect();
+        let want: Vec<Value> = (i64::MAX - 7..=i64::MAX).map(Value::Integer).collect();
+        assert_eq!(values, want);
+        let mut ids: Vec<String> = (0..8).map(|i| p.resolve(i).run_id).collect();
+        ids.sort();
+        ids.dedup();
+        assert_eq!(ids.len(), 8);
+        let p = plan("[axes]\n\"planets.count\" = { from = 5, to = -7, step = -4 }\n").unwrap();
+        let v: Vec<Value> = (0..p.total)
+            .map(|i| p.assignment(i).values[0].clone())
+            .collect();
+        assert_eq!(v, [5, 1, -3, -7].map(Value::Integer));
+    }
+
+    #[test]
+    fn range_hash_text_keeps_the_form_datasets_were_written_with() {
+        // The spec hash of an integer range exact in floats is that of a float range with an
+        // `int` flag (the form existing datasets were hashed with).
+        let int = Values::IntRange {
+            from: 500,
+            step: 250,
+            n: 23,
+        };
+        assert_eq!(
+            int.hash_text(),
+            "Range { from: 500.0, step: 250.0, n: 23, int: true }"
+        );
+        let float = Values::Range {
+            from: 0.1,
+            step: 0.1,
+            n: 7,
+        };
+        assert_eq!(
+            float.hash_text(),
+            "Range { from: 0.1, step: 0.1, n: 7, int: false }"
+        );
+        let list = Values::List(vec![Value::Integer(3), Value::Integer(5)]);
+        assert_eq!(list.hash_text(), "List([Integer(3), Integer(5)])");
+    }
+
+    #[test]
+    fn duplicate_values_are_refused_but_zipped_repeats_are_not() {
+        let e = plan("[axes]\n\"planets.count\" = [3, 5, 3]\n").unwrap_err();
+        assert_eq!(
+            (e.key.as_str(), e.line),
+            ("axes.planets.count[2]", Some(4)),
+            "{e}"
+        );
+        assert!(e.rule.contains("duplicate axis value"), "{e}");
+        // A zip group repeats a value in one column; its entries are distinct.
+        let p =
+            plan("[[zip]]\n\"planets.count\" = [3, 3]\n\"operating.sun_speed_rpm\" = [100, 200]\n")
+                .unwrap();
+        assert_eq!(p.total, 2);
+        let e =
+            plan("[[zip]]\n\"planets.count\" = [3, 3]\n\"operating.sun_speed_rpm\" = [100, 100]\n")
+                .unwrap_err();
+        assert!(e.rule.contains("duplicate zipped values"), "{e}");
+        let e = plan(
+            "[axes]\n\"operating.sun_speed_rpm\" = { from = 1e17, to = 1.00000000000001e17, step = 1.0 }\n",
+        )
+        .unwrap_err();
+        assert!(e.rule.contains("floating-point resolution"), "{e}");
     }
 
     #[test]

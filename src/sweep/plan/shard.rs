@@ -3,6 +3,27 @@
 
 use super::Plan;
 
+/// Largest shard count of a plan's split (`plan --shards`, `[output] shards`, the `slurm` and
+/// `k8s` arrays): `plan` lists every shard, so its report grows with the count. 10^5 is the
+/// array size Kubernetes accepts for an Indexed Job and above Slurm's default `MaxArraySize`.
+pub const MAX_SHARDS: u64 = 100_000;
+
+/// Check a shard count `n` for a plan of `total` runs: 1 ≤ n ≤ min(total, [`MAX_SHARDS`])
+/// (no empty shard; an empty plan has one, empty, shard). The error is the rule.
+pub fn check_shard_count(n: u64, total: u64) -> Result<(), String> {
+    let hi = total.clamp(1, MAX_SHARDS);
+    if (1..=hi).contains(&n) {
+        return Ok(());
+    }
+    Err(if n > MAX_SHARDS && total >= MAX_SHARDS {
+        format!("the shard count {n} is above the limit of {MAX_SHARDS} shards")
+    } else {
+        format!(
+            "the shard count {n} must lie in 1..={hi} (the sweep has {total} runs; a shard holds at least one)"
+        )
+    })
+}
+
 impl Plan {
     /// Global index range [start, end) of shard `i` of `n`: [i·T/n, (i+1)·T/n).
     pub fn shard_range(&self, i: u64, n: u64) -> std::ops::Range<u64> {

@@ -233,11 +233,14 @@ fn axis_column(ty: AxisType, i: usize, recs: &[&RunRecord]) -> ArrayRef {
     }
 }
 
-/// `status` (`ok` / `failed`) and `error` (the failure message, null when ok).
+/// `status` (`ok` / `failed`), `error` (the failure message, null when ok) and `warnings`
+/// (the run's warnings joined by `; `, empty when none).
 fn push_status_columns(recs: &[&RunRecord], cols: &mut Vec<ArrayRef>) {
     let mut st = StringBuilder::new();
     let mut er = StringBuilder::new();
+    let mut wa = StringBuilder::new();
     for r in recs {
+        wa.append_value(r.warnings.join("; "));
         match &r.outcome {
             Ok(_) => {
                 st.append_value("ok");
@@ -251,6 +254,7 @@ fn push_status_columns(recs: &[&RunRecord], cols: &mut Vec<ArrayRef>) {
     }
     cols.push(Arc::new(st.finish()));
     cols.push(Arc::new(er.finish()));
+    cols.push(Arc::new(wa.finish()));
 }
 
 /// Fill builder `$b` with metric `$m` of every record: null for failed runs and null values,
@@ -416,6 +420,11 @@ mod tests {
                     timeseries: Vec::new(),
                 })
                 .ok_or_else(|| "diverged".to_string()),
+            warnings: if g == 0 {
+                vec!["a".into(), "b".into()]
+            } else {
+                Vec::new()
+            },
         }
     }
 
@@ -427,6 +436,15 @@ mod tests {
         let b = encode_runs(&s, &[&ok, &failed]).unwrap();
         assert_eq!(b.num_rows(), 2);
         assert_eq!(b.num_columns(), s.runs.fields().len());
+        let w = b
+            .column_by_name("warnings")
+            .unwrap()
+            .as_any()
+            .downcast_ref::<arrow::array::StringArray>()
+            .unwrap()
+            .clone();
+        assert_eq!((w.value(0), w.value(1)), ("a; b", ""));
+        assert_eq!(arrow::array::Array::null_count(&w), 0);
         assert!(
             !parquet_bytes(&s, TableKind::Runs, &[b], &[])
                 .unwrap()

@@ -99,6 +99,9 @@ pub struct RunRecord {
     pub axes: Vec<toml::Value>,
     /// Output, or the failure message.
     pub outcome: Result<RunOutput, String>,
+    /// Plausibility warnings of the run's system (`model::check::plausibility`, and the
+    /// system's other non-fatal findings); empty when none.
+    pub warnings: Vec<String>,
 }
 
 /// The folder of a dataset.

@@ -51,60 +51,8 @@ pub struct ScanResult {
     pub orphans: Vec<String>,
 }
 
-/// A bit set over grid indices.
-#[derive(Debug, Clone)]
-pub struct Bits(Vec<u64>);
-
-impl Bits {
-    /// Empty set over `n` indices.
-    pub fn new(n: u64) -> Self {
-        Self(vec![0; n.div_ceil(64) as usize])
-    }
-    /// Insert; returns whether it was new.
-    pub fn insert(&mut self, i: u64) -> bool {
-        let (w, b) = ((i / 64) as usize, i % 64);
-        if w >= self.0.len() {
-            self.0.resize(w + 1, 0);
-        }
-        let new = self.0[w] & (1 << b) == 0;
-        self.0[w] |= 1 << b;
-        new
-    }
-    /// Membership.
-    pub fn contains(&self, i: u64) -> bool {
-        let (w, b) = ((i / 64) as usize, i % 64);
-        self.0.get(w).is_some_and(|x| x & (1 << b) != 0)
-    }
-    /// Members in [a, b).
-    pub fn count_range(&self, a: u64, b: u64) -> u64 {
-        let mut n = 0;
-        let mut i = a;
-        while i < b {
-            let (w, bit) = ((i / 64) as usize, i % 64);
-            let word = self.0.get(w).copied().unwrap_or(0);
-            if bit == 0 && i + 64 <= b {
-                n += u64::from(word.count_ones());
-                i += 64;
-            } else {
-                n += (word >> bit) & 1;
-                i += 1;
-            }
-        }
-        n
-    }
-    /// Members, ascending (for tests and small sets).
-    pub fn to_vec(&self) -> Vec<u64> {
-        let mut v = Vec::new();
-        for (w, &x) in self.0.iter().enumerate() {
-            for b in 0..64 {
-                if x & (1 << b) != 0 {
-                    v.push(w as u64 * 64 + b);
-                }
-            }
-        }
-        v
-    }
-}
+/// The done / failed run indices of a scan (intervals: memory independent of the grid).
+pub use crate::sweep::index_set::IndexSet as Bits;
 
 fn kv(meta: Option<&Vec<KeyValue>>, key: &str) -> Option<String> {
     meta?
