@@ -384,7 +384,7 @@ const SWEEP_CASES: &[SweepCase] = &[
     sc(
         "[output]\ncolour = \"red\"\n",
         "colour",
-        "output",
+        "output.colour",
         "unknown field `colour`",
     ),
     sc(
@@ -638,7 +638,7 @@ const SYSTEM_CASES: &[SystemCase] = &[
         "[gears]",
         "[gears]\nhelix_twist = 3",
         "helix_twist",
-        "gears",
+        "gears.helix_twist",
         "unknown field `helix_twist`",
     ),
     yc(
@@ -968,7 +968,7 @@ fn hostile_flags_and_environment_are_refused_with_the_flag_and_rule() {
             "out under a file",
             vec!["run", sw, "--out", under_file.to_str().unwrap()],
             vec![],
-            vec!["--out", "cannot create the dataset folder"],
+            vec!["--out", "cannot use the folder: Not a directory"],
         ),
         (
             "out in /proc",
@@ -1055,7 +1055,7 @@ fn absurd_thread_counts_are_clamped_with_a_warning() {
 fn run_limited(dir: &Path, kib: u64, args: &[&str]) -> Ended {
     let mut line = format!("ulimit -v {kib} && exec \"$0\"");
     for (i, _) in args.iter().enumerate() {
-        line.push_str(&format!(" \"${}\"", i + 1));
+        line.push_str(&format!(" \"${{{}}}\"", i + 1));
     }
     let (o, e) = (dir.join("stdout.txt"), dir.join("stderr.txt"));
     let mut cmd = Command::new("sh");
