@@ -43,9 +43,8 @@ pub(crate) fn run(a: &StatusArgs) -> Result<(), Failure> {
     let layout = Layout::new(&a.dir);
     let m = Manifest::read(&layout).map_err(|e| Failure::Input(e.to_string()))?;
     let n = a.shards.or(m.shards).unwrap_or(1);
-    if n == 0 {
-        return Err(Failure::Input("--shards must be ≥ 1".into()));
-    }
+    crate::sweep::plan::check_shard_count(n, m.total)
+        .map_err(|rule| Failure::Input(format!("--shards {n}: {rule}")))?;
     let sc = store::scan(&layout, m.total, &m.spec_hash, false)
         .map_err(|e| Failure::Engine(e.into()))?;
     let count = |b: &store::Bits| -> Vec<u64> {

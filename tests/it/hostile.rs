@@ -1032,6 +1032,13 @@ fn absurd_thread_counts_are_clamped_with_a_warning() {
         "{}",
         e.stderr
     );
+    // `status` of that dataset split into more shards than runs.
+    let e = run_case(
+        d,
+        &strs(&["status", out.to_str().unwrap(), "--shards", "100000000"]),
+        &[],
+    );
+    assert_refused(&e, "status --shards 10^8", &["--shards 100000000", "1..=2"]);
     let e = run_case(
         d,
         &strs(&[
