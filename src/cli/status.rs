@@ -75,9 +75,8 @@ pub(crate) fn run(a: &StatusArgs) -> Result<(), Failure> {
         .or_else(|| ran_shards(&layout))
         .or(m.shards)
         .unwrap_or(1);
-    if n == 0 {
-        return Err(Failure::Input("--shards must be ≥ 1".into()));
-    }
+    crate::sweep::plan::check_shard_count(n, m.total)
+        .map_err(|rule| Failure::Input(format!("--shards {n}: {rule}")))?;
     let o = ScanOptions {
         repair: false,
         verify: if a.verify { Verify::Full } else { Verify::Size },
