@@ -17,7 +17,7 @@ for b in "$@"; do for ring in rigid modal; do
   perf stat -e task-clock -x, -o /tmp/ps.$$ $b simulate sweeps/systems/paper-l-ring.toml --set ring.model="\"$ring\"" --set errors.sun.eccentricity_um=10 --json > /tmp/js.$$
   cpu=$(grep task-clock /tmp/ps.$$ | cut -d, -f1)
   python3 -c "
-import json; d=json.load(open('/tmp/js.$$')); s=d['steps']; print('$b', '$ring', s, round(d['transient_duration'],4), 'cpu_ms', round($cpu,1), 'us/step', round($cpu*1e3/s,2), 'wall_ms', round(d['wall_time']*1e3,1), *[round(d[k],6) for k in ['rms_rel_acc_sun_mean','rms_rel_acc_ring_mean','dynamic_factor_sun','dynamic_factor_ring','load_sharing_sun_max']], d.get('rim_disp_rms'), d.get('rim_fluct_p2p'))" | tee -a "$log"
+import json; d=json.load(open('/tmp/js.$$')); s=d['steps']; print('$b', '$ring', s, round(d['transient_duration_s'],4), 'cpu_ms', round($cpu,1), 'us/step', round($cpu*1e3/s,2), 'wall_ms', round(d['wall_time_s']*1e3,1), *[round(d[k],6) for k in ['rms_rel_acc_sun_mean_m_s2','rms_rel_acc_ring_mean_m_s2','dynamic_factor_sun','dynamic_factor_ring','load_sharing_sun_max']], d.get('rim_disp_rms_m'), d.get('rim_fluct_p2p_m'))" | tee -a "$log"
 done; done; done
 python3 - "$log" <<'PY'
 import collections, statistics, sys

@@ -126,6 +126,7 @@ fn record(g: u64, spectra: bool) -> RunRecord {
         grid_index: g,
         run_id: format!("{:064x}", g),
         shard: 0,
+        finished_at_us: 1_700_000_000_000_000 + g as i64,
         axes: vec![toml::Value::Integer(g as i64 + 1)],
         outcome: Ok(synthetic(g, 3, spectra)),
     }

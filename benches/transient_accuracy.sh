@@ -25,9 +25,9 @@ measure() { # binary, output file
         python3 - "$out.json" "$ring" "$rpm" "$D" >> "$out" <<'PY'
 import json, sys
 d = json.load(open(sys.argv[1]))
-keys = ['rms_rel_acc_sun_mean', 'rms_rel_acc_ring_mean', 'dynamic_factor_sun',
-        'dynamic_factor_ring', 'load_sharing_sun_max', 'rms_rel_acc_sun_max']
-print(*sys.argv[2:5], d['steps'], d['transient_duration'], *[repr(d[k]) for k in keys])
+keys = ['rms_rel_acc_sun_mean_m_s2', 'rms_rel_acc_ring_mean_m_s2', 'dynamic_factor_sun',
+        'dynamic_factor_ring', 'load_sharing_sun_max', 'rms_rel_acc_sun_max_m_s2']
+print(*sys.argv[2:5], d['steps'], d['transient_duration_s'], *[repr(d[k]) for k in keys])
 PY
       else
         echo "$ring $rpm $D FAIL" >> "$out"

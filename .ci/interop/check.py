@@ -1,5 +1,5 @@
 """Interop check: pyarrow, pandas, polars and DuckDB read a gearsweep dataset as a dataset with
-plain globbing, find the documented columns and types (schemas/*.v1.json), agree with each
+plain globbing, find the documented columns and types (schemas/{runs,spectra}.v2.json), agree with each
 other, and agree with the engine's own report (`gearsweep status --json` for the counts,
 `gearsweep simulate --json` for the metric values of a run).
 
@@ -33,12 +33,12 @@ def main():
     done = status["done"]
     for table in ("runs", "spectra"):
         glob = str(out / table / "*.parquet")
-        schema = json.loads((root / "schemas" / f"{table}.v1.json").read_text())
+        schema = json.loads((root / "schemas" / f"{table}.v2.json").read_text())
         # Every list of column objects in the schema file (`head`, `status`, `metrics`, ...).
         cols = {c["name"]: c["type"] for v in schema.values() if isinstance(v, list)
                 for c in v if isinstance(c, dict) and "name" in c and "type" in c}
         if not cols:
-            fail(f"schemas/{table}.v1.json lists no columns")
+            fail(f"schemas/{table}.v2.json lists no columns")
         t = ds.dataset(str(out / table), format="parquet").to_table()
         for name, ty in cols.items():
             if name not in t.schema.names:
@@ -59,7 +59,7 @@ def main():
     runs = pl.scan_parquet(str(out / "runs" / "*.parquet")).filter(pl.col("grid_index") == 0).collect()
     row = runs.row(0, named=True)
     duck = duckdb.sql(
-        f"SELECT rms_rel_acc_sun_mean, dynamic_factor_ring FROM read_parquet('{out}/runs/*.parquet') "
+        f"SELECT rms_rel_acc_sun_mean_m_s2, dynamic_factor_ring FROM read_parquet('{out}/runs/*.parquet') "
         "WHERE grid_index = 0").fetchall()[0]
     args = [exe, "simulate", system, "--json"]
     for s in sets:
@@ -68,12 +68,12 @@ def main():
         if "__" in k:
             args += ["--set", f"{k.replace('__', '.')}={v}"]
     sim = json.loads(subprocess.run(args, check=True, capture_output=True, text=True).stdout)
-    for k in ("rms_rel_acc_sun_mean", "rms_rel_acc_ring_mean", "dynamic_factor_sun",
-              "dynamic_factor_ring", "load_sharing_sun_max", "f_mesh"):
+    for k in ("rms_rel_acc_sun_mean_m_s2", "rms_rel_acc_ring_mean_m_s2", "dynamic_factor_sun",
+              "dynamic_factor_ring", "load_sharing_sun_max", "f_mesh_hz"):
         a, b = row[k], sim[k]
         if not (a == b or (isinstance(a, float) and math.isclose(a, b, rel_tol=0, abs_tol=0))):
             fail(f"grid_index 0: {k} = {a} in the dataset, {b} from `gearsweep simulate`")
-    if duck[0] != row["rms_rel_acc_sun_mean"] or duck[1] != row["dynamic_factor_ring"]:
+    if duck[0] != row["rms_rel_acc_sun_mean_m_s2"] or duck[1] != row["dynamic_factor_ring"]:
         fail(f"DuckDB values {duck} differ from polars")
     print("interop: grid_index 0 metrics equal `gearsweep simulate` bit for bit")
     print("interop: ok")

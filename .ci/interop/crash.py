@@ -34,7 +34,7 @@ def fail(msg):
 def rows(d, table):
     """pyarrow rows of a table without the columns that differ between executions, by key."""
     t = ds.dataset(str(Path(d) / table), format="parquet").to_table()
-    t = t.drop_columns([c for c in ("shard", "wall_time") if c in t.schema.names])
+    t = t.drop_columns([c for c in ("shard", "wall_time_s", "finished_at") if c in t.schema.names])
     out = {}
     for r in t.to_pylist():
         k = (r["grid_index"],) if table == "runs" else (r["grid_index"], r["channel"], r["planet"])
@@ -132,7 +132,7 @@ def main():
     if got != ref:
         fail("the final dataset differs from the uninterrupted --threads 1 run")
     print(f"crash: ok: {KILLS} kills, final dataset {n} runs exactly once, equal to the "
-          "uninterrupted run in every value (shard and wall_time aside)")
+          "uninterrupted run in every value (shard, wall_time_s and finished_at aside)")
 
 
 if __name__ == "__main__":

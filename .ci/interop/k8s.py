@@ -32,7 +32,7 @@ def main():
     subprocess.run([exe, "k8s", sweep, "--out", "results/ci", "--shards", str(shards),
                     "--parallel", str(parallel), "--image", "registry.example/gearsweep:ci",
                     "--pvc", "gearsweep-data", "--cpu", str(cpu), "--memory", "512Mi",
-                    "-o", str(manifest)], check=True, cwd=root, stdout=subprocess.DEVNULL)
+                    "--manifest", str(manifest)], check=True, cwd=root, stdout=subprocess.DEVNULL)
     docs = list(yaml.safe_load_all(manifest.read_text()))
     if len(docs) != 1:
         fail(f"{len(docs)} YAML documents, expected one Job")

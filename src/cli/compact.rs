@@ -8,7 +8,8 @@ use crate::sweep::store::{self, Layout, Manifest, Schemas};
 /// Arguments of `compact`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct CompactArgs {
-    /// Dataset folder.
+    /// Dataset folder (default: $GEARSWEEP_OUT).
+    #[arg(env = "GEARSWEEP_OUT")]
     dir: PathBuf,
     /// Largest number of runs in a merged part.
     #[arg(long, default_value_t = 100_000)]

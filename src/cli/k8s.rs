@@ -27,7 +27,7 @@ pub(crate) struct K8sArgs {
     /// Sweep file (TOML), validated here; the pods read it at the same path on the volume.
     sweep: PathBuf,
     /// Dataset folder the pods write into (on the shared volume).
-    #[arg(long)]
+    #[arg(short = 'o', long, env = "GEARSWEEP_OUT")]
     out: PathBuf,
     /// Number of shards (Job completions, indices 0..N-1).
     #[arg(long)]
@@ -57,7 +57,7 @@ pub(crate) struct K8sArgs {
     #[arg(long)]
     name: Option<String>,
     /// Write the manifest to FILE instead of stdout.
-    #[arg(short = 'o', long = "output")]
+    #[arg(long = "manifest", visible_alias = "output", value_name = "FILE")]
     output: Option<PathBuf>,
 }
 

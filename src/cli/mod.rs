@@ -1,7 +1,11 @@
 //! The command line: argument parsing, file reading, exit codes, human and JSON output.
 //!
 //! Owns: the clap definitions and the exit-status contract — 0 success, 1 engine error,
-//! 2 bad input (a message naming file, line, key and rule), 3 some runs failed (sweeps).
+//! 2 bad input (a message naming file, line, key and rule), 3 some runs failed (sweeps);
+//! the flag conventions every subcommand follows (one meaning per short flag: `-o` is `--out`,
+//! what a command writes; `-j` is `--threads`; `-q` is `--quiet`; environment defaults
+//! `GEARSWEEP_OUT` for a dataset folder and `GEARSWEEP_THREADS` for threads), shell completions
+//! and the man page (both generated from these definitions).
 //! Each subcommand lives in its own file; this is the only layer that touches the terminal.
 
 /// `println!` for command output: a closed stdout (`gearsweep info … | head`) ends the process
@@ -31,7 +35,7 @@ mod validate;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 use crate::model::system::System;
 use crate::source::SpecError;
@@ -80,6 +84,19 @@ enum Command {
     Validate(validate::ValidateArgs),
     /// Figures (SVG, PNG, CSV) and an index.html from a dataset (docs/REPORT.md).
     Report(report::ReportArgs),
+    /// Print a shell completion script, e.g. `gearsweep completions bash > ~/.local/share/bash-completion/completions/gearsweep`.
+    Completions {
+        /// Shell: bash, elvish, fish, powershell or zsh.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Print the man page (roff), e.g. `gearsweep man > ~/.local/share/man/man1/gearsweep.1`;
+    /// `--dir DIR` writes one page per subcommand there instead.
+    Man {
+        /// Folder for `gearsweep.1` and one `gearsweep-COMMAND.1` per subcommand.
+        #[arg(long)]
+        dir: Option<PathBuf>,
+    },
 }
 
 #[derive(Debug, clap::Args)]
@@ -142,6 +159,8 @@ pub fn main() -> ExitCode {
             Err(e) => Err(e),
         },
         Command::Report(a) => report::run(&a),
+        Command::Completions { shell } => completions(shell),
+        Command::Man { dir } => man(dir.as_deref()),
         Command::Run(a) => match sweep_run::run(&a) {
             Ok(sweep_run::Outcome::Ok) => Ok(()),
             Ok(sweep_run::Outcome::SomeFailed) => return ExitCode::from(3),
@@ -225,6 +244,39 @@ fn schema(which: &str) -> Result<(), Failure> {
         },
     };
     outln!("{s}");
+    Ok(())
+}
+
+/// The completion script of `shell` for every subcommand and flag, on stdout.
+fn completions(shell: clap_complete::Shell) -> Result<(), Failure> {
+    let mut buf = Vec::new();
+    clap_complete::generate(shell, &mut Cli::command(), "gearsweep", &mut buf);
+    write_stdout(&buf)
+}
+
+/// The man page `gearsweep(1)` on stdout, or with `dir` one page per command written there
+/// (`gearsweep.1`, `gearsweep-run.1`, …).
+fn man(dir: Option<&Path>) -> Result<(), Failure> {
+    let engine = |e: std::io::Error| Failure::Engine(e.into());
+    if let Some(d) = dir {
+        std::fs::create_dir_all(d).map_err(|e| {
+            Failure::Input(format!("{}: cannot create the folder: {e}", d.display()))
+        })?;
+        return clap_mangen::generate_to(Cli::command(), d).map_err(engine);
+    }
+    let mut buf = Vec::new();
+    clap_mangen::Man::new(Cli::command())
+        .render(&mut buf)
+        .map_err(engine)?;
+    write_stdout(&buf)
+}
+
+/// Bytes to stdout; a closed stdout ends the process quietly with status 0, as `outln!` does.
+fn write_stdout(bytes: &[u8]) -> Result<(), Failure> {
+    use std::io::Write as _;
+    if std::io::stdout().write_all(bytes).is_err() {
+        std::process::exit(0);
+    }
     Ok(())
 }
 

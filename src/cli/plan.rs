@@ -29,7 +29,7 @@ pub(crate) struct PlanArgs {
     #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u64).range(0..=256))]
     calibrate: u64,
     /// Threads the time estimate assumes (default: available cores).
-    #[arg(long)]
+    #[arg(short = 'j', long, env = "GEARSWEEP_THREADS")]
     threads: Option<usize>,
     /// Accept a grid of more than 10^9 runs.
     #[arg(long)]

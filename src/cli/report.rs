@@ -9,7 +9,8 @@ use crate::report::{self, Options};
 /// Arguments of `report`.
 #[derive(Debug, clap::Args)]
 pub(super) struct ReportArgs {
-    /// Dataset folder (the --out of `gearsweep run`).
+    /// Dataset folder (the --out of `gearsweep run`; default: $GEARSWEEP_OUT).
+    #[arg(env = "GEARSWEEP_OUT")]
     dir: PathBuf,
     /// Output folder for the figures and index.html (default DIR/report).
     #[arg(short = 'o', long = "out")]
@@ -18,8 +19,9 @@ pub(super) struct ReportArgs {
     /// flexible-ring run with the largest rim fluctuation).
     #[arg(long)]
     run: Option<String>,
-    /// Folder the frozen sweep's `system` path is relative to (default: the folder of the sweep
-    /// file the dataset was created from).
+    /// Folder the frozen sweep's `system` path is relative to (default: the dataset's frozen
+    /// inputs, `DIR/inputs/`; for a dataset without them, the folder of the sweep file it was
+    /// created from).
     #[arg(long)]
     sweep_dir: Option<PathBuf>,
 }

@@ -18,7 +18,7 @@ pub(crate) struct SlurmArgs {
     /// Sweep file (TOML).
     sweep: PathBuf,
     /// Dataset folder the tasks write into (shared by all tasks).
-    #[arg(long)]
+    #[arg(short = 'o', long, env = "GEARSWEEP_OUT")]
     out: PathBuf,
     /// Number of shards (array tasks 0..N-1).
     #[arg(long)]
@@ -36,7 +36,7 @@ pub(crate) struct SlurmArgs {
     #[arg(long)]
     time: Option<String>,
     /// Worker threads per task (also the task's `--cpus-per-task`). Default 1.
-    #[arg(long, default_value_t = 1)]
+    #[arg(short = 'j', long, default_value_t = 1)]
     threads: usize,
     /// Where to write the script (default `DIR/.slurm/gearsweep-array.sbatch`).
     #[arg(long)]

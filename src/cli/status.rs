@@ -10,7 +10,8 @@ use crate::sweep::store::{self, Layout, Manifest};
 /// Arguments of `status`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct StatusArgs {
-    /// Dataset folder.
+    /// Dataset folder (default: $GEARSWEEP_OUT).
+    #[arg(env = "GEARSWEEP_OUT")]
     dir: PathBuf,
     /// Shard count to report by (default: the sweep file's `[output] shards`, else 1).
     #[arg(long)]

@@ -1,6 +1,7 @@
-//! `gearsweep run SWEEP --out DIR [--threads N] [--shard I/N | --shards N] [--resume] [--yes]`:
+//! `gearsweep run SWEEP -o DIR [-j N] [--shard I/N | --shards N] [--resume] [--yes] [--json]`:
 //! run one shard of a sweep into a dataset folder. Exit 0 all runs ok, 3 some failed, 2 bad
-//! input (nothing written), 1 engine error.
+//! input (nothing written), 1 engine error. The last line says where the results are and what
+//! to run next (`--json`: the same as one JSON object).
 
 use std::path::PathBuf;
 
@@ -8,7 +9,7 @@ use crate::cli::Failure;
 use crate::sweep::plan::Plan;
 use crate::sweep::progress::Reporter;
 use crate::sweep::runner::{self, EngineError, RunOptions, ShardSel};
-use crate::sweep::store::{Layout, StoreError};
+use crate::sweep::store::{self, Layout, StoreError};
 
 /// Arguments of `run`.
 #[derive(Debug, clap::Args)]
@@ -16,10 +17,10 @@ pub(crate) struct RunArgs {
     /// Sweep file (TOML).
     sweep: PathBuf,
     /// Dataset folder (created; rerunning into it resumes).
-    #[arg(long)]
+    #[arg(short = 'o', long, env = "GEARSWEEP_OUT")]
     out: PathBuf,
     /// Worker threads (default: available cores).
-    #[arg(long)]
+    #[arg(short = 'j', long, env = "GEARSWEEP_THREADS")]
     threads: Option<usize>,
     /// Run shard I of N (0-based), e.g. `--shard 2/8`.
     #[arg(long)]
@@ -37,6 +38,66 @@ pub(crate) struct RunArgs {
     /// No progress output.
     #[arg(long, short)]
     quiet: bool,
+    /// The summary as one JSON object on stdout (keys in docs/CLI.md) instead of the text line.
+    #[arg(long)]
+    json: bool,
+}
+
+/// What `run` reports when it ends (the `--json` object; the text form is its last line).
+#[derive(Debug, serde::Serialize)]
+struct RunReport<'a> {
+    /// Sweep name.
+    sweep: &'a str,
+    /// Dataset folder.
+    out: String,
+    /// Shard index.
+    shard: u64,
+    /// Shard count.
+    shards: u64,
+    /// Runs in this shard.
+    in_shard: u64,
+    /// Of those, committed before this invocation.
+    already_done: u64,
+    /// Computed now.
+    computed: u64,
+    /// Of those, failed.
+    failed_now: u64,
+    /// Failed runs of the shard in all.
+    failed_total: u64,
+    /// Damaged parts moved to `.quarantine/`.
+    quarantined: &'a [String],
+    /// Wall-clock seconds.
+    seconds: f64,
+    /// The commands to run next.
+    next: Vec<String>,
+}
+
+/// The commands that come next: see the state, draw the figures (a shard of several: the
+/// others must run too).
+fn next_steps(out: &str, shard: ShardSel, failed: u64) -> Vec<String> {
+    let q = shell_quote(out);
+    let mut v = vec![format!("gearsweep status {q}")];
+    if shard.count == 1 {
+        v.push(format!("gearsweep report {q}"));
+    }
+    if failed > 0 {
+        v.push(format!(
+            "read the `error` column of {q}/runs/*.parquet (status = 'failed')"
+        ));
+    }
+    v
+}
+
+/// `s` quoted for a POSIX shell when it holds anything but safe characters.
+fn shell_quote(s: &str) -> String {
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "/._-+:@%=,".contains(c))
+    {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
 }
 
 fn parse_shard(s: &str) -> Result<ShardSel, Failure> {
@@ -110,6 +171,16 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
             .unwrap_or(1),
     };
     let layout = Layout::new(&a.out);
+    // Freeze the inputs into the dataset (or check them against its frozen copies), then run
+    // the sweep re-planned from there: every run reads the copies the dataset keeps.
+    let store_failure = |e: StoreError| match e {
+        e @ (StoreError::WrongSweep { .. } | StoreError::NotADataset(_)) => {
+            Failure::Input(e.to_string())
+        }
+        e => Failure::Engine(e.into()),
+    };
+    store::open_dataset(&layout, &plan, a.resume).map_err(store_failure)?;
+    let plan = store::replan_frozen(&layout, &plan).map_err(store_failure)?;
     let label = format!("{} shard {}/{}", plan.name(), shard.index, shard.count);
     let reporter = Reporter::new(&label, a.quiet);
     let opts = RunOptions {
@@ -128,15 +199,39 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
     for q in &s.quarantined {
         eprintln!("quarantined damaged part: {q}");
     }
-    outln!(
-        "{label}: {} runs in shard, {} done before, {} computed now ({} failed), {} failed in all, {:.2} s",
-        s.in_shard,
-        s.already_done,
-        s.computed,
-        s.failed_now,
-        s.failed_total,
-        s.seconds
-    );
+    let out = a.out.display().to_string();
+    let report = RunReport {
+        sweep: plan.name(),
+        next: next_steps(&out, shard, s.failed_total),
+        out,
+        shard: shard.index,
+        shards: shard.count,
+        in_shard: s.in_shard,
+        already_done: s.already_done,
+        computed: s.computed,
+        failed_now: s.failed_now,
+        failed_total: s.failed_total,
+        quarantined: &s.quarantined,
+        seconds: s.seconds,
+    };
+    if a.json {
+        super::print_report(&report)?;
+    } else {
+        outln!(
+            "{label}: {} runs in shard, {} done before, {} computed now ({} failed), {} failed in all, {:.2} s",
+            s.in_shard,
+            s.already_done,
+            s.computed,
+            s.failed_now,
+            s.failed_total,
+            s.seconds
+        );
+        outln!(
+            "results in {}; next: {}",
+            report.out,
+            report.next.join("; ")
+        );
+    }
     Ok(if s.failed_total > 0 {
         Outcome::SomeFailed
     } else {

@@ -13,7 +13,7 @@ use crate::report::validation;
 pub(super) struct ValidateArgs {
     /// Write the document here (atomically: a temporary file beside it, then renamed); without
     /// it the document goes to stdout.
-    #[arg(short = 'o', long = "output")]
+    #[arg(short = 'o', long = "out", visible_alias = "output")]
     output: Option<PathBuf>,
 }
 

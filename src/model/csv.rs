@@ -1,8 +1,46 @@
-//! The small CSV conventions shared by the tabular inputs (`mesh_table.rs`, `ring.rs`):
-//! errors as [`SpecError`] with the column name as key, and the header check (known columns,
-//! no duplicates, required columns present).
+//! The CSV conventions shared by the tabular inputs (`mesh_table.rs`, `ring.rs`): reading
+//! the records ([`records`], RFC 4180 through the `csv` crate: quoted fields, a UTF-8 byte
+//! order mark as spreadsheet programs write it, CRLF line ends), errors as [`SpecError`] with
+//! the column name as key, and the header check (known columns, no duplicates, required
+//! columns present).
 
 use crate::source::SpecError;
+
+/// One CSV record: the 1-based line it starts on and its fields, trimmed.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Record {
+    /// 1-based line of the record's first character.
+    pub line: usize,
+    /// Fields, unquoted and trimmed of surrounding blanks.
+    pub fields: Vec<String>,
+}
+
+/// The records of a CSV `text` (`file` labels errors): a leading UTF-8 byte order mark is
+/// skipped; blank records (every field empty) and comment records (first field starting with
+/// `#`, after blanks) are left out; rows may have any number of fields (the callers check the
+/// count against the header, naming the line).
+pub fn records(file: &str, text: &str) -> Result<Vec<Record>, SpecError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    let mut rd = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let mut out = Vec::new();
+    for r in rd.records() {
+        let r = r.map_err(|e| {
+            let line = e.position().map(|p| p.line() as usize);
+            err(file, line, "", format!("not a readable CSV record: {e}"))
+        })?;
+        let line = r.position().map_or(0, |p| p.line() as usize);
+        let fields: Vec<String> = r.iter().map(str::to_string).collect();
+        if fields.iter().all(String::is_empty) || fields[0].starts_with('#') {
+            continue;
+        }
+        out.push(Record { line, fields });
+    }
+    Ok(out)
+}
 
 /// A [`SpecError`] at `line` of `file`, `key` = the column.
 pub fn err(file: &str, line: Option<usize>, key: &str, rule: impl Into<String>) -> SpecError {
@@ -14,16 +52,16 @@ pub fn err(file: &str, line: Option<usize>, key: &str, rule: impl Into<String>) 
     }
 }
 
-/// Map each of `columns` (name, required) to its position in the comma-separated `header` at
+/// Map each of `columns` (name, required) to its position in the `header` fields at
 /// `header_line`. Unknown or repeated names and missing required columns are errors.
 pub fn header_index(
     file: &str,
     header_line: usize,
-    header: &str,
+    header: &[String],
     columns: &[(&str, bool)],
 ) -> Result<Vec<Option<usize>>, SpecError> {
     let mut index = vec![None::<usize>; columns.len()];
-    for (pos, name) in header.split(',').map(str::trim).enumerate() {
+    for (pos, name) in header.iter().map(String::as_str).enumerate() {
         match columns.iter().position(|c| c.0 == name) {
             Some(c) if index[c].is_some() => {
                 return Err(err(file, Some(header_line), name, "column appears twice"));
@@ -51,4 +89,41 @@ pub fn header_index(
         }
     }
     Ok(index)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_skip_a_bom_comments_and_blanks_and_unquote_fields() {
+        let text = "\u{feff}# comment, with a comma\r\nlabel, frequency_hz\r\n\r\n  ,  \n\"a, \"\"b\"\"\", 1.5\n  # indented comment\n";
+        let r = records("t.csv", text).unwrap();
+        assert_eq!(
+            r,
+            vec![
+                Record {
+                    line: 2,
+                    fields: vec!["label".into(), "frequency_hz".into()]
+                },
+                Record {
+                    line: 5,
+                    fields: vec!["a, \"b\"".into(), "1.5".into()]
+                },
+            ]
+        );
+    }
+
+    #[test]
+    fn a_header_with_a_bom_names_its_first_column() {
+        let r = records("t.csv", "\u{feff}tau,stiffness_n_per_m\n0,1\n").unwrap();
+        let idx = header_index(
+            "t.csv",
+            r[0].line,
+            &r[0].fields,
+            &[("tau", true), ("stiffness_n_per_m", true)],
+        )
+        .unwrap();
+        assert_eq!(idx, vec![Some(0), Some(1)]);
+    }
 }

@@ -6,9 +6,10 @@
 //! label for messages. Errors are [`SpecError`]s naming the file, the 1-based line and the
 //! column (as `key`).
 //!
-//! Format: lines starting with `#` (after leading blanks) and blank lines are ignored; the first
-//! other line is the header of comma-separated column names (any order); every following line
-//! is one row of numbers. `tau` is the mesh-cycle fraction, strictly increasing in [0, 1);
+//! Format: CSV (`model::csv::records`: quoted fields, a UTF-8 byte order mark as spreadsheet
+//! programs write it, CRLF line ends); lines starting with `#` (after leading blanks) and blank
+//! lines are ignored; the first other line is the header of comma-separated column names (any
+//! order); every following line is one row of numbers. `tau` is the mesh-cycle fraction, strictly increasing in [0, 1);
 //! the table is periodic (the last row connects to the first at τ + 1).
 
 use crate::model::stiffness::MeshCycle;
@@ -69,12 +70,8 @@ use crate::model::csv::err;
 
 /// Parse a `mesh-table.v1` CSV text; `file` labels the messages.
 pub fn parse_mesh_table(file: &str, text: &str) -> Result<MeshTable, SpecError> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let (header_line, header) = lines.next().ok_or_else(|| {
+    let mut lines = crate::model::csv::records(file, text)?.into_iter();
+    let header = lines.next().ok_or_else(|| {
         err(
             file,
             None,
@@ -82,20 +79,21 @@ pub fn parse_mesh_table(file: &str, text: &str) -> Result<MeshTable, SpecError> 
             "no header line (expected `tau,stiffness_n_per_m`)",
         )
     })?;
-    let names: Vec<&str> = header.split(',').map(str::trim).collect();
+    let header_line = header.line;
+    let names = &header.fields;
     let cols: Vec<(&str, bool)> = COLUMNS.iter().map(|c| (c.name, c.required)).collect();
-    let index = crate::model::csv::header_index(file, header_line, header, &cols)?;
+    let index = crate::model::csv::header_index(file, header_line, names, &cols)?;
     let mut tau = Vec::new();
     let mut stiffness = Vec::new();
     let mut lte = index[2].map(|_| Vec::new());
     let mut last_line = header_line;
-    for (line, row) in lines {
+    for rec in lines {
+        let (line, fields) = (rec.line, rec.fields);
         last_line = line;
-        let fields: Vec<&str> = row.split(',').map(str::trim).collect();
         let get = |c: usize| -> Result<f64, SpecError> {
             let name = COLUMNS[c].name;
             let pos = index[c].expect("present column");
-            let v = fields.get(pos).copied().unwrap_or("");
+            let v = fields.get(pos).map_or("", String::as_str);
             if v.is_empty() {
                 return Err(err(file, Some(line), name, "value is missing"));
             }

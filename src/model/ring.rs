@@ -191,20 +191,17 @@ use crate::model::csv::err;
 /// Parse a `ring-modes.v1` CSV text; `file` labels the messages, `default_damping` fills an
 /// empty or absent `damping_ratio`.
 ///
-/// Format: lines starting with `#` (after leading blanks) and blank lines are ignored; the first
-/// other line is the header (column names, any order); each further line is one mode. Every
+/// Format: CSV (`model::csv::records`: quoted fields, a UTF-8 byte order mark); lines starting
+/// with `#` (after leading blanks) and blank lines are ignored; the first other line is the
+/// header (column names, any order); each further line is one mode. Every
 /// error names the file, the 1-based line and the column (as `key`).
 pub fn parse_ring_modes(
     file: &str,
     text: &str,
     default_damping: f64,
 ) -> Result<Vec<RingMode>, SpecError> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .map(|(i, l)| (i + 1, l.trim()))
-        .filter(|(_, l)| !l.is_empty() && !l.starts_with('#'));
-    let (header_line, header) = lines.next().ok_or_else(|| {
+    let mut lines = crate::model::csv::records(file, text)?.into_iter();
+    let header = lines.next().ok_or_else(|| {
         err(
             file,
             None,
@@ -212,15 +209,15 @@ pub fn parse_ring_modes(
             "no header line (expected the columns of schemas/ring-modes.v1.json)",
         )
     })?;
+    let header_line = header.line;
     let cols: Vec<(&str, bool)> = COLUMNS.iter().map(|c| (c.name, c.required)).collect();
-    let index = crate::model::csv::header_index(file, header_line, header, &cols)?;
+    let index = crate::model::csv::header_index(file, header_line, &header.fields, &cols)?;
     let mut modes = Vec::new();
-    for (line, row) in lines {
-        let fields: Vec<&str> = row.split(',').map(str::trim).collect();
+    for rec in lines {
         let row = Row {
             file,
-            line,
-            fields: &fields,
+            line: rec.line,
+            fields: &rec.fields,
             index: &index,
         };
         modes.push(row.mode(default_damping)?);
@@ -242,8 +239,8 @@ struct Row<'a> {
     file: &'a str,
     /// 1-based line number.
     line: usize,
-    /// The comma-separated fields, trimmed.
-    fields: &'a [&'a str],
+    /// The record's fields, trimmed.
+    fields: &'a [String],
     /// Field position of each of [`COLUMNS`] (`None`: column absent).
     index: &'a [Option<usize>],
 }
@@ -257,8 +254,8 @@ impl Row<'_> {
     /// The field of column `c` ("" when absent).
     fn field(&self, c: usize) -> &str {
         self.index[c]
-            .and_then(|pos| self.fields.get(pos).copied())
-            .unwrap_or("")
+            .and_then(|pos| self.fields.get(pos))
+            .map_or("", String::as_str)
     }
 
     /// The non-empty field of column `c`.

@@ -326,7 +326,7 @@ pub fn elastic_selection(
 /// twins' squared modal RMS) of a flexible-ring run: the Table 5 pattern check
 /// (the paper's Table 5). NaN for a rigid-ring run.
 pub fn nd_pair_rms(sys: &System, out: &RunOutput, m: u32) -> f64 {
-    let Some(Value::ListF64(modal)) = out.metric("modal_rms") else {
+    let Some(Value::ListF64(modal)) = out.metric("modal_rms_m") else {
         return f64::NAN;
     };
     let Some(model) = sys.ring_model().as_ref() else {

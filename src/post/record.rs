@@ -1,7 +1,7 @@
-//! What one run yields, as plain data the sweep engine writes (columns: `schemas/runs.v1.json`).
+//! What one run yields, as plain data the sweep engine writes (columns: `schemas/runs.v2.json`).
 //!
 //! Owns: the metric column list ([`METRIC_COLUMNS`]: name, type, unit, meaning — the source of
-//! `schemas/runs.v1.json`'s metric part), the value type of one metric, and the channel record
+//! `schemas/runs.v2.json`'s metric part), the value type of one metric, and the channel record
 //! used for spectra and time series. The solver fills a [`RunOutput`]; the store turns it into
 //! Arrow columns without knowing any physics.
 
@@ -82,51 +82,49 @@ use ColumnType::{F64, I64, ListF64};
 
 /// The metric columns of one run, in order. [`RunOutput::metrics`] holds one value per column.
 pub const METRIC_COLUMNS: &[ColumnDef] = &[
-    col("sun_speed_rpm", F64, "rpm", "sun (input) speed"),
-    col("sun_torque", F64, "N m", "sun (input) torque"),
+    col("sun_torque_nm", F64, "N m", "sun (input) torque"),
     col(
-        "f_carrier",
+        "f_carrier_hz",
         F64,
         "Hz",
         "carrier rotation frequency, ring fixed",
     ),
-    col("f_mesh", F64, "Hz", "mesh frequency z_r f_carrier"),
-    col("planet_count", I64, "1", "number of planets N"),
+    col("f_mesh_hz", F64, "Hz", "mesh frequency z_r f_carrier"),
     col(
-        "rms_rel_acc_sun",
+        "rms_rel_acc_sun_m_s2",
         ListF64,
         "m/s^2",
         "RMS relative vibration acceleration along the sun-planet line of action, per planet (mean removed)",
     ),
     col(
-        "rms_rel_acc_sun_mean",
+        "rms_rel_acc_sun_mean_m_s2",
         F64,
         "m/s^2",
-        "mean over planets of rms_rel_acc_sun",
+        "mean over planets of rms_rel_acc_sun_m_s2",
     ),
     col(
-        "rms_rel_acc_sun_max",
+        "rms_rel_acc_sun_max_m_s2",
         F64,
         "m/s^2",
-        "max over planets of rms_rel_acc_sun",
+        "max over planets of rms_rel_acc_sun_m_s2",
     ),
     col(
-        "rms_rel_acc_ring",
+        "rms_rel_acc_ring_m_s2",
         ListF64,
         "m/s^2",
         "RMS relative vibration acceleration along the ring-planet line of action, per planet (mean removed)",
     ),
     col(
-        "rms_rel_acc_ring_mean",
+        "rms_rel_acc_ring_mean_m_s2",
         F64,
         "m/s^2",
-        "mean over planets of rms_rel_acc_ring",
+        "mean over planets of rms_rel_acc_ring_m_s2",
     ),
     col(
-        "rms_rel_acc_ring_max",
+        "rms_rel_acc_ring_max_m_s2",
         F64,
         "m/s^2",
-        "max over planets of rms_rel_acc_ring",
+        "max over planets of rms_rel_acc_ring_m_s2",
     ),
     col(
         "dynamic_factor_sun",
@@ -165,37 +163,37 @@ pub const METRIC_COLUMNS: &[ColumnDef] = &[
         "max over planets of load_sharing_ring",
     ),
     col(
-        "sun_force_mean",
+        "sun_force_mean_n",
         ListF64,
         "N",
         "mean sun-planet mesh force per planet",
     ),
     col(
-        "sun_force_min",
+        "sun_force_min_n",
         ListF64,
         "N",
         "min sun-planet mesh force per planet",
     ),
     col(
-        "sun_force_max",
+        "sun_force_max_n",
         ListF64,
         "N",
         "max sun-planet mesh force per planet",
     ),
     col(
-        "ring_force_mean",
+        "ring_force_mean_n",
         ListF64,
         "N",
         "mean ring-planet mesh force per planet",
     ),
     col(
-        "ring_force_min",
+        "ring_force_min_n",
         ListF64,
         "N",
         "min ring-planet mesh force per planet",
     ),
     col(
-        "ring_force_max",
+        "ring_force_max_n",
         ListF64,
         "N",
         "max ring-planet mesh force per planet",
@@ -213,46 +211,46 @@ pub const METRIC_COLUMNS: &[ColumnDef] = &[
         "fraction of the steady window any ring-planet mesh is out of contact",
     ),
     col(
-        "rim_disp_rms",
+        "rim_disp_rms_m",
         F64,
         "m",
         "RMS of the rim radial displacement at the measuring angle (null for a rigid ring)",
     ),
     col(
-        "rim_disp_p2p",
+        "rim_disp_p2p_m",
         F64,
         "m",
         "peak-to-peak rim radial displacement at the measuring angle (null for a rigid ring)",
     ),
     col(
-        "rim_fluct_p2p",
+        "rim_fluct_p2p_m",
         F64,
         "m",
         "peak-to-peak rim radial displacement after removing the quasi-static planet-pass part (null for a rigid ring)",
     ),
     col(
-        "modal_rms",
+        "modal_rms_m",
         ListF64,
         "m",
         "RMS of each ring modal coordinate scaled to rim displacement (null for a rigid ring)",
     ),
     col(
-        "dominant_frequency",
+        "dominant_frequency_hz",
         F64,
         "Hz",
         "frequency of the largest line of the ring-planet relative acceleration spectrum",
     ),
     col(
-        "steady_duration",
+        "steady_duration_s",
         F64,
         "s",
         "length of the recorded steady window (an integer number of carrier revolutions)",
     ),
-    col("transient_duration", F64, "s", "discarded transient"),
+    col("transient_duration_s", F64, "s", "discarded transient"),
     col("steps", I64, "1", "time steps taken (transient + steady)"),
     col("iterations", I64, "1", "contact iterations in all"),
     col(
-        "wall_time",
+        "wall_time_s",
         F64,
         "s",
         "wall-clock time of the run (not reproducible; excluded from bit-identity checks)",

@@ -143,7 +143,6 @@ pub fn simulate(
     let kin = system
         .kinematics()
         .ok_or(SolveError::from(InputError::NeedsGears("time integration")))?;
-    let n = system.planets().count;
     let f_static = kin.static_mesh_force;
     let sun = metrics::type_stats(resp, MeshKind::SunPlanet, f_static);
     let ring = metrics::type_stats(resp, MeshKind::RingPlanet, f_static);
@@ -157,7 +156,6 @@ pub fn simulate(
     let metrics = metric_values(
         system,
         &kin,
-        n,
         &sun,
         &ring,
         rim.as_ref(),
@@ -288,7 +286,6 @@ fn max(v: &[f64]) -> f64 {
 fn metric_values(
     system: &System,
     kin: &Kinematics,
-    n: usize,
     sun: &TypeStats,
     ring: &TypeStats,
     rim: Option<&RimStats>,
@@ -300,41 +297,39 @@ fn metric_values(
     let mut out = Vec::with_capacity(METRIC_COLUMNS.len());
     for c in METRIC_COLUMNS {
         let v = match c.name {
-            "sun_speed_rpm" => Value::F64(system.operating().sun_speed_rpm),
-            "sun_torque" => Value::F64(system.operating().sun_torque),
-            "f_carrier" => Value::F64(kin.f_carrier),
-            "f_mesh" => Value::F64(kin.f_mesh),
-            "planet_count" => Value::I64(n as i64),
-            "rms_rel_acc_sun" => Value::ListF64(sun.rms_rel_acc.clone()),
-            "rms_rel_acc_sun_mean" => Value::F64(metrics::mean(&sun.rms_rel_acc)),
-            "rms_rel_acc_sun_max" => Value::F64(max(&sun.rms_rel_acc)),
-            "rms_rel_acc_ring" => Value::ListF64(ring.rms_rel_acc.clone()),
-            "rms_rel_acc_ring_mean" => Value::F64(metrics::mean(&ring.rms_rel_acc)),
-            "rms_rel_acc_ring_max" => Value::F64(max(&ring.rms_rel_acc)),
+            "sun_torque_nm" => Value::F64(system.operating().sun_torque),
+            "f_carrier_hz" => Value::F64(kin.f_carrier),
+            "f_mesh_hz" => Value::F64(kin.f_mesh),
+            "rms_rel_acc_sun_m_s2" => Value::ListF64(sun.rms_rel_acc.clone()),
+            "rms_rel_acc_sun_mean_m_s2" => Value::F64(metrics::mean(&sun.rms_rel_acc)),
+            "rms_rel_acc_sun_max_m_s2" => Value::F64(max(&sun.rms_rel_acc)),
+            "rms_rel_acc_ring_m_s2" => Value::ListF64(ring.rms_rel_acc.clone()),
+            "rms_rel_acc_ring_mean_m_s2" => Value::F64(metrics::mean(&ring.rms_rel_acc)),
+            "rms_rel_acc_ring_max_m_s2" => Value::F64(max(&ring.rms_rel_acc)),
             "dynamic_factor_sun" => Value::F64(sun.dynamic_factor),
             "dynamic_factor_ring" => Value::F64(ring.dynamic_factor),
             "load_sharing_sun" => Value::ListF64(sun.load_sharing.clone()),
             "load_sharing_sun_max" => Value::F64(max(&sun.load_sharing)),
             "load_sharing_ring" => Value::ListF64(ring.load_sharing.clone()),
             "load_sharing_ring_max" => Value::F64(max(&ring.load_sharing)),
-            "sun_force_mean" => Value::ListF64(sun.force_mean.clone()),
-            "sun_force_min" => Value::ListF64(sun.force_min.clone()),
-            "sun_force_max" => Value::ListF64(sun.force_max.clone()),
-            "ring_force_mean" => Value::ListF64(ring.force_mean.clone()),
-            "ring_force_min" => Value::ListF64(ring.force_min.clone()),
-            "ring_force_max" => Value::ListF64(ring.force_max.clone()),
+            "sun_force_mean_n" => Value::ListF64(sun.force_mean.clone()),
+            "sun_force_min_n" => Value::ListF64(sun.force_min.clone()),
+            "sun_force_max_n" => Value::ListF64(sun.force_max.clone()),
+            "ring_force_mean_n" => Value::ListF64(ring.force_mean.clone()),
+            "ring_force_min_n" => Value::ListF64(ring.force_min.clone()),
+            "ring_force_max_n" => Value::ListF64(ring.force_max.clone()),
             "contact_loss_sun" => Value::F64(sun.contact_loss),
             "contact_loss_ring" => Value::F64(ring.contact_loss),
-            "rim_disp_rms" => rim.map_or(Value::Null, |r| Value::F64(r.rms)),
-            "rim_disp_p2p" => rim.map_or(Value::Null, |r| Value::F64(r.p2p)),
-            "rim_fluct_p2p" => rim.map_or(Value::Null, |r| Value::F64(r.fluct_p2p)),
-            "modal_rms" => rim.map_or(Value::Null, |r| Value::ListF64(r.modal_rms.clone())),
-            "dominant_frequency" => Value::F64(dominant),
-            "steady_duration" => Value::F64(resp.samples as f64 * resp.dt),
-            "transient_duration" => Value::F64(plan.transient_steps as f64 * plan.dt),
+            "rim_disp_rms_m" => rim.map_or(Value::Null, |r| Value::F64(r.rms)),
+            "rim_disp_p2p_m" => rim.map_or(Value::Null, |r| Value::F64(r.p2p)),
+            "rim_fluct_p2p_m" => rim.map_or(Value::Null, |r| Value::F64(r.fluct_p2p)),
+            "modal_rms_m" => rim.map_or(Value::Null, |r| Value::ListF64(r.modal_rms.clone())),
+            "dominant_frequency_hz" => Value::F64(dominant),
+            "steady_duration_s" => Value::F64(resp.samples as f64 * resp.dt),
+            "transient_duration_s" => Value::F64(plan.transient_steps as f64 * plan.dt),
             "steps" => Value::I64(resp.steps as i64),
             "iterations" => Value::I64(resp.iterations as i64),
-            "wall_time" => Value::F64(wall),
+            "wall_time_s" => Value::F64(wall),
             other => unreachable!("metric column `{other}` has no value"),
         };
         out.push(v);

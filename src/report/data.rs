@@ -5,7 +5,10 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use arrow::array::{Array, BooleanArray, Float64Array, Int64Array, ListArray, StringArray};
+use arrow::array::{
+    Array, BooleanArray, Float64Array, Int64Array, ListArray, StringArray,
+    TimestampMicrosecondArray,
+};
 use arrow::datatypes::DataType;
 
 use crate::sweep::store::{self, Layout, Manifest};
@@ -164,10 +167,14 @@ impl Dataset {
                     msg: e.to_string(),
                 }
             })?;
+        let context = context_cells(&base, &manifest);
         let mut by_index: BTreeMap<i64, RunRow> = BTreeMap::new();
         for p in &scan.parts {
             let path = runs_dir.join(&p.name);
-            for row in read_runs_part(&path)? {
+            for mut row in read_runs_part(&path)? {
+                for (col, cell) in &context {
+                    row.cells.entry(col.clone()).or_insert_with(|| cell.clone());
+                }
                 by_index.entry(row.grid_index).or_insert(RunRow {
                     part: p.name.clone(),
                     ..row
@@ -292,6 +299,28 @@ impl Dataset {
     }
 }
 
+/// System parameters the report reads for every run whether or not the sweep varies them.
+pub const CONTEXT_KEYS: [&str; 2] = ["operating.sun_speed_rpm", "planets.count"];
+
+/// The cells of the [`CONTEXT_KEYS`] the sweep does not vary: their base-system values under
+/// their axis column names (`operating__sun_speed_rpm`, `planets__count`), so that every run
+/// row has them (the runs table holds a parameter once: as an axis column when varied).
+fn context_cells(base: &toml::Table, manifest: &Manifest) -> Vec<(String, Cell)> {
+    CONTEXT_KEYS
+        .iter()
+        .filter(|k| !manifest.axes.iter().any(|a| a.0 == **k))
+        .filter_map(|k| {
+            let v = crate::sweep::keypath::get(base, k).ok().flatten()?;
+            let cell = match v {
+                toml::Value::Integer(n) => Cell::I64(*n),
+                toml::Value::Float(f) => Cell::F64(*f),
+                _ => return None,
+            };
+            Some((crate::sweep::plan::column_name(k), cell))
+        })
+        .collect()
+}
+
 fn list_at(a: &ListArray, i: usize) -> Vec<f64> {
     if a.is_null(i) {
         return Vec::new();
@@ -342,6 +371,11 @@ fn read_runs_part(path: &Path) -> Result<Vec<RunRow>, ReportError> {
                                 .downcast_ref::<BooleanArray>()
                                 .expect("bool")
                                 .value(i),
+                        ),
+                        DataType::Timestamp(_, _) => Cell::I64(
+                            c.as_any()
+                                .downcast_ref::<TimestampMicrosecondArray>()
+                                .map_or(0, |a| a.value(i)),
                         ),
                         DataType::List(_) => Cell::List(list_at(
                             c.as_any().downcast_ref::<ListArray>().expect("list"),

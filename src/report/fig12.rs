@@ -47,7 +47,7 @@ pub fn panels(ds: &Dataset, plan: Option<&Plan>, notes: &mut Vec<String>) -> Vec
         .collect();
     let mut groups: BTreeMap<String, PanelGroup> = BTreeMap::new();
     for r in ds.runs.iter().filter(|r| r.ok) {
-        let planets = r.f64("planet_count").unwrap_or(f64::NAN) as i64;
+        let planets = r.f64("planets__count").unwrap_or(f64::NAN) as i64;
         let mut title = format!("N = {planets} planets");
         let mut sets = Vec::new();
         let mut sort_key = format!("{planets:04}");
@@ -77,9 +77,9 @@ pub fn panels(ds: &Dataset, plan: Option<&Plan>, notes: &mut Vec<String>) -> Vec
     for g in &mut out {
         for v in g.by_ring.values_mut() {
             v.sort_by(|a, b| {
-                a.f64("sun_speed_rpm")
+                a.f64("operating__sun_speed_rpm")
                     .unwrap_or(f64::NAN)
-                    .total_cmp(&b.f64("sun_speed_rpm").unwrap_or(f64::NAN))
+                    .total_cmp(&b.f64("operating__sun_speed_rpm").unwrap_or(f64::NAN))
             });
         }
         if let Some(plan) = plan {
@@ -103,7 +103,7 @@ pub struct CurveAnalysis {
     pub ring_model: String,
     /// Mesh: `external` (sun–planet) or `internal` (ring–planet).
     pub mesh: &'static str,
-    /// Runs column of the ordinate (`rms_rel_acc_sun_mean`, `rms_rel_acc_ring_mean`).
+    /// Runs column of the ordinate (`rms_rel_acc_sun_mean_m_s2`, `rms_rel_acc_ring_mean_m_s2`).
     pub column: &'static str,
     /// Run ids, sun speeds (rpm) and values (m/s²), ascending in speed.
     pub run_ids: Vec<String>,
@@ -122,12 +122,12 @@ pub struct CurveAnalysis {
 pub const MESHES: [(&str, &str, &str); 2] = [
     (
         "external",
-        "rms_rel_acc_sun_mean",
+        "rms_rel_acc_sun_mean_m_s2",
         "external (sun–planet) mesh",
     ),
     (
         "internal",
-        "rms_rel_acc_ring_mean",
+        "rms_rel_acc_ring_mean_m_s2",
         "internal (ring–planet) mesh",
     ),
 ];
@@ -140,7 +140,7 @@ pub fn speed_curves(groups: &[PanelGroup]) -> Vec<CurveAnalysis> {
             for (mesh, col, _) in MESHES {
                 let pts: Vec<(&RunRow, f64, f64)> = runs
                     .iter()
-                    .filter_map(|r| Some((r, r.f64("sun_speed_rpm")?, r.f64(col)?)))
+                    .filter_map(|r| Some((r, r.f64("operating__sun_speed_rpm")?, r.f64(col)?)))
                     .filter(|(_, x, y)| x.is_finite() && y.is_finite())
                     .collect();
                 let mut speeds: Vec<f64> = pts.iter().map(|p| p.1).collect();
@@ -247,10 +247,16 @@ pub fn figures(groups: &[PanelGroup]) -> Vec<Figure> {
                 let pts: Vec<Pt> = runs
                     .iter()
                     .filter_map(|r| {
-                        let x = r.f64("sun_speed_rpm")?;
+                        let x = r.f64("operating__sun_speed_rpm")?;
                         let y = r.f64(col)?;
                         (x.is_finite() && y.is_finite()).then(|| {
-                            Pt::new(&r.run_id, "runs:sun_speed_rpm", x, format!("runs:{col}"), y)
+                            Pt::new(
+                                &r.run_id,
+                                "runs:operating__sun_speed_rpm",
+                                x,
+                                format!("runs:{col}"),
+                                y,
+                            )
                         })
                     })
                     .collect();
@@ -362,7 +368,7 @@ pub struct Table5Cell {
     pub target_rpm: f64,
     /// Where `target_rpm` comes from (`model:paper:3ND-a:l1` or `paper:table5`).
     pub target_src: String,
-    /// The run nearest the target speed within 3 %: run id, its speed, rim_fluct_p2p (m).
+    /// The run nearest the target speed within 3 %: run id, its speed, rim_fluct_p2p_m (m).
     pub run: Option<(String, f64, f64)>,
 }
 
@@ -391,8 +397,8 @@ pub fn table5(groups: &[PanelGroup]) -> Vec<(String, Vec<Table5Cell>)> {
             let run = runs
                 .iter()
                 .filter_map(|r| {
-                    let s = r.f64("sun_speed_rpm")?;
-                    let v = r.f64("rim_fluct_p2p")?;
+                    let s = r.f64("operating__sun_speed_rpm")?;
+                    let v = r.f64("rim_fluct_p2p_m")?;
                     (((s - target_rpm) / target_rpm).abs() <= peaks::DEFAULT_TOLERANCE)
                         .then(|| (r.run_id.clone(), s, v))
                 })
@@ -457,7 +463,7 @@ pub fn table5_figure(t: &[(String, Vec<Table5Cell>)]) -> Option<Figure> {
                     id,
                     format!("category:{}", TABLE5[c.row].label),
                     c.row as f64,
-                    "runs:rim_fluct_p2p*1000",
+                    "runs:rim_fluct_p2p_m*1000",
                     v * 1000.0,
                 ))
             })
@@ -478,7 +484,8 @@ pub fn table5_figure(t: &[(String, Vec<Table5Cell>)]) -> Option<Figure> {
                 ..Panel::default()
             },
             Panel {
-                title: "gearsweep: rim_fluct_p2p of the run nearest each speed (within 3 %)".into(),
+                title: "gearsweep: rim_fluct_p2p_m of the run nearest each speed (within 3 %)"
+                    .into(),
                 x_label: "resonance".into(),
                 y_label: "rim fluctuation, peak-to-peak (mm)".into(),
                 series: our_series,

@@ -199,7 +199,7 @@ fn fig12_section(
     let mut s12 = Section::new(
         "RMS relative acceleration versus sun speed (paper Fig. 12)",
         "RMS of the relative vibration acceleration along the line of action (mean over the \
-         planets, columns rms_rel_acc_sun_mean and rms_rel_acc_ring_mean), rigid and flexible \
+         planets, columns rms_rel_acc_sun_mean_m_s2 and rms_rel_acc_ring_mean_m_s2), rigid and flexible \
          ring, one panel per planet count. Vertical lines: predicted resonance speeds, l = 1 — \
          paper convention f_mesh = f_mode with the free-ring frequencies (dashed orange), \
          moving-load convention (z_r ± m) f_carrier = f_mode with the coupled frequencies (red: \
@@ -228,7 +228,7 @@ fn fig12_section(
 fn table5_section(groups: &[fig12::PanelGroup], figures: &mut Vec<Figure>) -> Section {
     let mut s5 = Section::new(
         "Rim fluctuation at the resonance speeds beside the paper's Table 5",
-        "rim_fluct_p2p (peak-to-peak rim radial displacement at the probe after removing the \
+        "rim_fluct_p2p_m (peak-to-peak rim radial displacement at the probe after removing the \
          quasi-static planet-pass part) of the flexible-ring run nearest each resonance speed \
          (paper convention, our map; within 3 %), beside the paper's Table 5 (its values are \
          relative; docs/VALIDATION.md §5). Compare patterns, not magnitudes (docs/RING.md §5).",
@@ -258,8 +258,8 @@ fn run_section(
 ) -> (Section, Option<String>) {
     let mut sr = Section::new(
         "One run: rim displacement and mesh forces (paper Figs. 4–5, 8–10)",
-        "The run chosen with --run, else the flexible-ring run with the largest rim_fluct_p2p \
-         (else the run with the largest rms_rel_acc_ring_mean). Envelope: largest and smallest \
+        "The run chosen with --run, else the flexible-ring run with the largest rim_fluct_p2p_m \
+         (else the run with the largest rms_rel_acc_ring_mean_m_s2). Envelope: largest and smallest \
          sample of each mesh cycle. Spectrum marks: f_mesh and f_mesh ± m f_carrier for the ring \
          orders m that the selection rule lets the first mesh harmonic drive.",
     );
@@ -303,7 +303,7 @@ fn campbell_section(
     let x_max = ds
         .runs
         .iter()
-        .filter_map(|r| r.f64("sun_speed_rpm"))
+        .filter_map(|r| r.f64("operating__sun_speed_rpm"))
         .fold(0.0, f64::max)
         * 1.05;
     let mut cgroups: Vec<fig12::PanelGroup> = Vec::new();
@@ -348,7 +348,7 @@ fn tolerance_section(ds: &Dataset, figures: &mut Vec<Figure>) -> Section {
 fn tolerance_figure(ds: &Dataset) -> Option<Figure> {
     let mut groups: BTreeMap<(i64, String), Vec<&data::RunRow>> = BTreeMap::new();
     for r in ds.runs.iter().filter(|r| r.ok) {
-        let n = r.f64("planet_count").unwrap_or(f64::NAN) as i64;
+        let n = r.f64("planets__count").unwrap_or(f64::NAN) as i64;
         groups.entry((n, ds.ring_model(r))).or_default().push(r);
     }
     if groups.is_empty() {

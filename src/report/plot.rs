@@ -540,9 +540,9 @@ mod tests {
                     style: Style::Line,
                     points: vec![Pt {
                         run_id: "r".into(),
-                        x_src: "runs:sun_speed_rpm".into(),
+                        x_src: "runs:operating__sun_speed_rpm".into(),
                         x: 0.1,
-                        y_src: "runs:rim_disp_rms*1000".into(),
+                        y_src: "runs:rim_disp_rms_m*1000".into(),
                         y: 1e-7,
                     }],
                 }],
@@ -563,7 +563,7 @@ mod tests {
         assert_eq!(lines.len(), 3);
         assert_eq!(
             lines[1],
-            "0,a; b,r,runs:sun_speed_rpm,0.1,runs:rim_disp_rms*1000,1e-7"
+            "0,a; b,r,runs:operating__sun_speed_rpm,0.1,runs:rim_disp_rms_m*1000,1e-7"
         );
         assert_eq!(lines[2], "0,mark paper 3ND,,model:x,1045.5,,");
         // Values round-trip exactly.

@@ -30,19 +30,24 @@ pub fn original_sweep_file(frozen: &str) -> Option<PathBuf> {
 }
 
 /// Re-plan the dataset's sweep from its frozen `sweep.toml`, resolving its `system` path
-/// relative to `sweep_dir` (else to the folder of the sweep file it was copied from), and check
-/// that the plan's spec hash is the dataset's. The error says what was tried.
+/// relative to `sweep_dir`, else to the dataset's frozen inputs (`inputs/`, so a dataset
+/// copied anywhere re-plans from itself), else to the folder of the sweep file it was copied
+/// from (a dataset without frozen inputs); and check that the plan's spec hash is the
+/// dataset's. The error says what was tried.
 pub fn locate_plan(ds: &Dataset, sweep_dir: Option<&Path>) -> Result<Plan, String> {
-    let dir = match sweep_dir {
-        Some(d) => d.to_path_buf(),
-        None => original_sweep_file(&ds.frozen_spec)
-            .map(|f| f.parent().map(Path::to_path_buf).unwrap_or_default())
-            .ok_or_else(|| {
-                format!(
-                    "{}: first line does not name the sweep file it was copied from",
-                    ds.root.join("sweep.toml").display()
-                )
-            })?,
+    let dir = match sweep_dir.map(Path::to_path_buf) {
+        Some(d) => d,
+        None => match crate::sweep::store::frozen_sweep_dir(&ds.root) {
+            Some(d) => d,
+            None => original_sweep_file(&ds.frozen_spec)
+                .map(|f| f.parent().map(Path::to_path_buf).unwrap_or_default())
+                .ok_or_else(|| {
+                    format!(
+                        "{}: first line does not name the sweep file it was copied from",
+                        ds.root.join("sweep.toml").display()
+                    )
+                })?,
+        },
     };
     let file = ds.root.join("sweep.toml").display().to_string();
     let plan = Plan::from_text(

@@ -15,7 +15,7 @@ use super::plot::{Figure, Mark, Panel, Pt, Series, Style};
 use super::predict::Predictions;
 
 /// Pick the run: `wanted` (a run id or a unique prefix of one), else the flexible-ring ok run
-/// with the largest `rim_fluct_p2p`, else the ok run with the largest `rms_rel_acc_ring_mean`.
+/// with the largest `rim_fluct_p2p_m`, else the ok run with the largest `rms_rel_acc_ring_mean_m_s2`.
 pub fn choose_run<'a>(
     ds: &'a Dataset,
     wanted: Option<&str>,
@@ -43,7 +43,7 @@ pub fn choose_run<'a>(
             .max_by(|a, b| a.1.total_cmp(&b.1))
             .map(|x| x.0)
     };
-    Ok(best("rim_fluct_p2p", true).or_else(|| best("rms_rel_acc_ring_mean", false)))
+    Ok(best("rim_fluct_p2p_m", true).or_else(|| best("rms_rel_acc_ring_mean_m_s2", false)))
 }
 
 /// The chosen run's signals.
@@ -240,13 +240,13 @@ pub fn figures(
 ) -> Vec<Figure> {
     let id = &run.run_id;
     let short = &id[..id.len().min(12)];
-    let speed = run.f64("sun_speed_rpm").unwrap_or(f64::NAN);
-    let n = run.f64("planet_count").unwrap_or(f64::NAN) as i64;
+    let speed = run.f64("operating__sun_speed_rpm").unwrap_or(f64::NAN);
+    let n = run.f64("planets__count").unwrap_or(f64::NAN) as i64;
     let h = RunHead {
         id,
         head: format!("run {short} (N = {n}, {speed} rpm)"),
-        f_mesh: run.f64("f_mesh").unwrap_or(f64::NAN),
-        f_c: run.f64("f_carrier").unwrap_or(f64::NAN),
+        f_mesh: run.f64("f_mesh_hz").unwrap_or(f64::NAN),
+        f_c: run.f64("f_carrier_hz").unwrap_or(f64::NAN),
         planets: n,
     };
     let mut figs = Vec::new();
@@ -297,9 +297,9 @@ fn spectrum_marks(h: &RunHead<'_>, orders: &[u32]) -> Vec<Mark> {
     let mut mk = vec![Mark {
         run_id: h.id.clone(),
         x: h.f_mesh,
-        src: "runs:f_mesh".into(),
-        label: "f_mesh".into(),
-        class: "f_mesh".into(),
+        src: "runs:f_mesh_hz".into(),
+        label: "f_mesh_hz".into(),
+        class: "f_mesh_hz".into(),
         color: 0,
         dashed: true,
     }];

@@ -529,7 +529,7 @@ fn in_phase_modal(n: usize, rpm: f64) -> Result<(System, RunOutput), ValidationE
     Ok((sys, out))
 }
 
-/// One Table 5 cell computed: (row, planets, `rim_fluct_p2p` in mm, RMS of the row's ND pair).
+/// One Table 5 cell computed: (row, planets, `rim_fluct_p2p_m` in mm (×1000), RMS of the row's ND pair).
 type Table5Run = (usize, usize, f64, f64);
 
 fn table5(t: &mut Table) -> Result<(), ValidationError> {
@@ -544,15 +544,15 @@ fn table5(t: &mut Table) -> Result<(), ValidationError> {
             let (sys, out) = in_phase_modal(n, row.speed_rpm)?;
             let pair =
                 nodal_diameters(&row.mode).map_or(f64::NAN, |m| checks::nd_pair_rms(&sys, &out, m));
-            Ok((i, n, 1e3 * out.f64("rim_fluct_p2p"), pair))
+            Ok((i, n, 1e3 * out.f64("rim_fluct_p2p_m"), pair))
         })
         .collect::<Result<_, ValidationError>>()?;
     t.text(
         "## 5. The paper's Table 5: rim fluctuation at the resonance speeds\n\n\
          In-phase meshing (the paper's assumption), equal spacing forced for N = 4 (as the \
          paper did), the shipped modal set (Table 2 frequencies, thin-ring shapes and masses: \
-         docs/RING.md §1.3), rim probe at 0°, at the paper-convention speeds. `rim_fluct_p2p` \
-         in mm (peak-to-peak after removing the quasi-static planet-pass part). Command per \
+         docs/RING.md §1.3), rim probe at 0°, at the paper-convention speeds. `rim_fluct_p2p_m` \
+         shown in mm (peak-to-peak after removing the quasi-static planet-pass part). Command per \
          cell: `gearsweep simulate sweeps/systems/paper-l-ring.toml --speed-rpm RPM --planets N \
          --set ring.model='\"modal\"' --set planets.phasing='\"in-phase\"' --set \
          planets.enforce_assembly=false --json`.\n\n\
@@ -779,7 +779,7 @@ fn static_limit(t: &mut Table) -> Result<(), ValidationError> {
         "source",
         "status",
     ]);
-    for key in ["sun_force_mean", "ring_force_mean"] {
+    for key in ["sun_force_mean_n", "ring_force_mean_n"] {
         if let Some(Value::ListF64(v)) = out.metric(key) {
             for (p, f) in v.iter().enumerate() {
                 t.check(
@@ -894,10 +894,10 @@ fn linear(t: &mut Table) -> Result<(), ValidationError> {
 
 fn convergence(t: &mut Table) -> Result<(), ValidationError> {
     let keys = [
-        "rms_rel_acc_sun_mean",
-        "rms_rel_acc_sun_max",
-        "rms_rel_acc_ring_mean",
-        "rms_rel_acc_ring_max",
+        "rms_rel_acc_sun_mean_m_s2",
+        "rms_rel_acc_sun_max_m_s2",
+        "rms_rel_acc_ring_mean_m_s2",
+        "rms_rel_acc_ring_max_m_s2",
     ];
     let speeds = [500.0, 1128.0, 3000.0, 7000.0];
     let jobs: Vec<(f64, bool)> = speeds

@@ -271,6 +271,7 @@ mod tests {
             grid_index: g,
             run_id: format!("id{g}"),
             shard: 0,
+            finished_at_us: 0,
             axes: vec![toml::Value::Integer(100 * (g as i64 + 1))],
             outcome: Err::<RunOutput, _>("diverged".into()),
         };

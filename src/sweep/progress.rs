@@ -2,7 +2,14 @@
 //!
 //! Owns: the terminal bar (indicatif: runs done/total, runs/s, ETA, failures) when stderr is a
 //! terminal, and otherwise a plain status line on stderr every 30 s (batch logs), both behind
-//! the [`Progress`] trait the runner calls.
+//! the [`Progress`] trait the runner calls; the ETA rule ([`eta_secs`]).
+//!
+//! ETA: the runs of a shard are taken in grid order, and their cost follows the grid (a
+//! `ring.model` axis puts the slow flexible-ring runs after the rigid ones; the steps per run
+//! change along a speed axis), so the mean rate so far extrapolates the cheap start. The ETA is
+//! the remaining runs at the slower of the mean rate and the recent rate (indicatif's smoothed
+//! rate on the bar; the rate since the previous line for the plain lines): it follows a
+//! slowdown as soon as it shows, and never assumes a speed-up.
 
 use std::io::{IsTerminal, Write};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -62,9 +69,21 @@ impl Reporter {
             let b = ProgressBar::new(0);
             b.set_style(
                 ProgressStyle::with_template(
-                    "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} runs  {per_sec}  ETA {eta}  {msg}",
+                    "{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} runs  {per_sec}  ETA {slow_eta}  {msg}",
                 )
-                .expect("valid template"),
+                .expect("valid template")
+                .with_key(
+                    "slow_eta",
+                    |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        let eta = eta_secs(
+                            s.len().unwrap_or(0),
+                            s.pos(),
+                            s.elapsed().as_secs_f64(),
+                            Some(s.per_sec()),
+                        );
+                        let _ = write!(w, "{}", eta_text(eta));
+                    },
+                ),
             );
             b.set_prefix(label.to_string());
             b
@@ -101,16 +120,18 @@ impl Reporter {
         self
     }
 
-    fn line(label: &str, c: &Counts, t0: Instant) -> String {
+    /// The status line; `prev` is the (time, runs done) of the previous line, for the recent
+    /// rate of the ETA.
+    fn line(label: &str, c: &Counts, t0: Instant, prev: Option<(Instant, u64)>) -> String {
         let done = c.done.load(Ordering::Relaxed);
         let todo = c.todo.load(Ordering::Relaxed);
         let secs = t0.elapsed().as_secs_f64();
         let rate = done as f64 / secs.max(1e-9);
-        let eta = if rate > 0.0 {
-            format!("{:.0} s", (todo.saturating_sub(done)) as f64 / rate)
-        } else {
-            "?".into()
-        };
+        let recent = prev.and_then(|(t, d)| {
+            let dt = t.elapsed().as_secs_f64();
+            (dt > 0.0).then(|| done.saturating_sub(d) as f64 / dt)
+        });
+        let eta = eta_text(eta_secs(todo, done, secs, recent));
         format!(
             "{label}: {done}/{todo} runs ({} done before), {rate:.2} runs/s, ETA {eta}, {} failed",
             c.already.load(Ordering::Relaxed),
@@ -133,18 +154,18 @@ impl Progress for Reporter {
         if self.counts.stop.load(Ordering::Relaxed) {
             return;
         }
-        emit(&self.sink, &Self::line(&self.label, &self.counts, t0));
+        emit(&self.sink, &Self::line(&self.label, &self.counts, t0, None));
         let counts = self.counts.clone();
         let label = self.label.clone();
         let (interval, sink) = (self.interval, self.sink.clone());
         let poll = interval.min(Duration::from_millis(50));
         let h = std::thread::spawn(move || {
-            let mut last = Instant::now();
+            let mut last = (Instant::now(), 0);
             while !counts.stop.load(Ordering::Relaxed) {
                 std::thread::sleep(poll);
-                if last.elapsed() >= interval {
-                    last = Instant::now();
-                    emit(&sink, &Self::line(&label, &counts, t0));
+                if last.0.elapsed() >= interval {
+                    emit(&sink, &Self::line(&label, &counts, t0, Some(last)));
+                    last = (Instant::now(), counts.done.load(Ordering::Relaxed));
                 }
             }
         });
@@ -175,9 +196,28 @@ impl Progress for Reporter {
         if let Some(b) = &self.bar {
             b.finish();
         } else if !quiet && let Some(t0) = *self.started.lock().expect("lock") {
-            emit(&self.sink, &Self::line(&self.label, &self.counts, t0));
+            emit(&self.sink, &Self::line(&self.label, &self.counts, t0, None));
         }
     }
+}
+
+/// Seconds left for `todo - done` runs after `elapsed_s` seconds, at the slower of the mean
+/// rate and `recent_rate` (runs/s; ignored when absent or not positive): `None` before the
+/// first run is done.
+pub fn eta_secs(todo: u64, done: u64, elapsed_s: f64, recent_rate: Option<f64>) -> Option<f64> {
+    if done == 0 || elapsed_s <= 0.0 {
+        return None;
+    }
+    let mean = done as f64 / elapsed_s;
+    let rate = match recent_rate {
+        Some(r) if r > 0.0 && r.is_finite() => r.min(mean),
+        _ => mean,
+    };
+    Some(todo.saturating_sub(done) as f64 / rate)
+}
+
+fn eta_text(eta: Option<f64>) -> String {
+    eta.map_or_else(|| "?".into(), |s| format!("{s:.0} s"))
 }
 
 #[cfg(test)]
@@ -194,6 +234,19 @@ mod tests {
         fn flush(&mut self) -> std::io::Result<()> {
             Ok(())
         }
+    }
+
+    /// A shard whose runs slow down: the ETA uses the recent (slower) rate, not the mean one;
+    /// a speed-up is not extrapolated.
+    #[test]
+    fn eta_follows_a_slowdown_and_ignores_a_speedup() {
+        // 100 runs in 10 s (mean 10 runs/s), recently 2 runs/s: 900 left at 2/s.
+        assert_eq!(eta_secs(1000, 100, 10.0, Some(2.0)), Some(450.0));
+        // Recently faster than the mean: the mean rate.
+        assert_eq!(eta_secs(1000, 100, 10.0, Some(50.0)), Some(90.0));
+        assert_eq!(eta_secs(1000, 100, 10.0, None), Some(90.0));
+        assert_eq!(eta_secs(1000, 100, 10.0, Some(0.0)), Some(90.0));
+        assert_eq!(eta_secs(1000, 0, 10.0, Some(1.0)), None);
     }
 
     #[test]

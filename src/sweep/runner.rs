@@ -165,6 +165,7 @@ where
             grid_index: index,
             run_id: res.run_id,
             shard,
+            finished_at_us: crate::sweep::store::now_us(),
             axes: res.assignment.values,
             outcome,
         },
@@ -182,6 +183,7 @@ where
                 grid_index: index,
                 run_id,
                 shard,
+                finished_at_us: crate::sweep::store::now_us(),
                 axes,
                 outcome: Err(format!("panic: {}", panic_message(p.as_ref()))),
             }

@@ -1,4 +1,4 @@
-//! The three dataset tables: their columns, Arrow schemas and the `schemas/*.v1.json` files.
+//! The three dataset tables: their columns, Arrow schemas and the `schemas/*.v2.json` files.
 //!
 //! Owns: the fixed columns of `runs`, `spectra` and `timeseries` (name, type, unit, meaning),
 //! the Arrow schema of each table for one sweep (the runs table adds one column per varied key
@@ -8,13 +8,26 @@
 
 use std::sync::Arc;
 
-use arrow::datatypes::{DataType, Field, Schema, SchemaRef};
+use arrow::datatypes::{DataType, Field, Schema, SchemaRef, TimeUnit};
 
 use crate::post::record::{ColumnType, METRIC_COLUMNS};
 use crate::sweep::plan::{AxisColumn, AxisType};
 
-/// Version of the dataset tables (`schemas/<table>.v1.json`); a change of columns is v2.
-pub const TABLE_SCHEMA_VERSION: u32 = 1;
+/// Version of the dataset tables (`schemas/<table>.v2.json`); a change of columns is v3.
+pub const TABLE_SCHEMA_VERSION: u32 = 2;
+
+/// Unit of a column that is not a quantity (identifiers, names, messages).
+pub const NO_UNIT: &str = "-";
+
+/// Arrow field metadata key of a column's unit.
+pub const UNIT_KEY: &str = "unit";
+
+/// Runs columns whose values depend on the execution (which shard, how long, when), not on the
+/// run's parameters: two computations of the same run differ only there.
+pub const EXECUTION_COLUMNS: [&str; 3] = ["shard", "wall_time_s", "finished_at"];
+
+/// Type name of the `finished_at` column (Arrow `timestamp[us, tz=UTC]`).
+pub const TIMESTAMP: &str = "timestamp[us, UTC]";
 
 /// Which table.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -58,7 +71,7 @@ pub struct DocColumn {
     pub name: String,
     /// Type (`string`, `int64`, `float64`, `bool`, `list<float64>`).
     pub ty: String,
-    /// Unit (`1` dimensionless, empty for none).
+    /// Unit (`1` dimensionless, [`NO_UNIT`] for a column that is not a quantity).
     pub unit: String,
     /// Meaning.
     pub description: String,
@@ -82,7 +95,7 @@ pub fn runs_head() -> Vec<DocColumn> {
         doc(
             "run_id",
             "string",
-            "",
+            NO_UNIT,
             "hex blake3 of the canonical parameters of the run and the model version (identity; not the grid position)",
             false,
         ),
@@ -106,13 +119,20 @@ pub fn runs_head() -> Vec<DocColumn> {
 /// Columns between the axis columns and the metrics.
 pub fn runs_status() -> Vec<DocColumn> {
     vec![
-        doc("status", "string", "", "`ok` or `failed`", false),
+        doc("status", "string", NO_UNIT, "`ok` or `failed`", false),
         doc(
             "error",
             "string",
-            "",
+            NO_UNIT,
             "why the run failed (null when ok)",
             true,
+        ),
+        doc(
+            "finished_at",
+            TIMESTAMP,
+            "us",
+            "when the run finished computing (UTC, microseconds since 1970-01-01; depends on the execution, like shard and wall_time_s)",
+            false,
         ),
     ]
 }
@@ -125,7 +145,7 @@ pub fn channel_columns(kind: TableKind) -> Vec<DocColumn> {
         (
             "run_id",
             "string",
-            "",
+            NO_UNIT,
             "run identity (joins with runs.run_id)",
         ),
         (
@@ -137,7 +157,7 @@ pub fn channel_columns(kind: TableKind) -> Vec<DocColumn> {
         (
             "channel",
             "string",
-            "",
+            NO_UNIT,
             "channel name, e.g. rel_acc_sun, force_ring, rim_disp",
         ),
         (
@@ -146,7 +166,12 @@ pub fn channel_columns(kind: TableKind) -> Vec<DocColumn> {
             "1",
             "planet index (0-based) of a per-planet channel, -1 otherwise",
         ),
-        ("unit", "string", "", "SI unit of the amplitudes / values"),
+        (
+            "unit",
+            "string",
+            NO_UNIT,
+            "SI unit of the amplitudes / values",
+        ),
     ];
     const SPECTRA: [Row; 3] = [
         (
@@ -230,6 +255,7 @@ fn arrow_type(ty: &str) -> DataType {
         "float64" => DataType::Float64,
         "bool" => DataType::Boolean,
         "list<float64>" => DataType::List(Arc::new(Field::new_list_field(DataType::Float64, true))),
+        TIMESTAMP => DataType::Timestamp(TimeUnit::Microsecond, Some("UTC".into())),
         other => unreachable!("unknown column type {other}"),
     }
 }
@@ -244,11 +270,15 @@ pub fn axis_type(ty: AxisType) -> DataType {
     arrow_type(ty.as_str())
 }
 
-/// Arrow schema of documented columns.
+/// Arrow schema of documented columns, each field with its unit as metadata [`UNIT_KEY`].
 pub fn arrow_schema(cols: &[DocColumn]) -> SchemaRef {
     Arc::new(Schema::new(
         cols.iter()
-            .map(|c| Field::new(&c.name, arrow_type(&c.ty), c.nullable))
+            .map(|c| {
+                Field::new(&c.name, arrow_type(&c.ty), c.nullable).with_metadata(
+                    std::collections::HashMap::from([(UNIT_KEY.to_string(), c.unit.clone())]),
+                )
+            })
             .collect::<Vec<_>>(),
     ))
 }
@@ -268,14 +298,14 @@ fn col_json(c: &DocColumn) -> serde_json::Value {
     })
 }
 
-/// The JSON document of a table's schema, as stored in `schemas/<table>.v1.json`.
+/// The JSON document of a table's schema, as stored in `schemas/<table>.v2.json`.
 pub fn table_schema_json(kind: TableKind) -> String {
     let v = match kind {
         TableKind::Runs => serde_json::json!({
             "$id": format!("https://gearsweep.invalid/schemas/runs.v{TABLE_SCHEMA_VERSION}.json"),
             "table": "runs",
             "version": TABLE_SCHEMA_VERSION,
-            "description": "One row per run of a sweep (OUT/runs/part-*.parquet). Columns in this order: the head columns, one column per varied key, the status columns, the metric columns. Parquet, ZSTD, signed integers; footer key-value metadata gearsweep.schema_version, gearsweep.spec_hash, gearsweep.engine_version, gearsweep.units (JSON map column -> unit).",
+            "description": "One row per run of a sweep (OUT/runs/part-*.parquet). Columns in this order: the head columns, one column per varied key, the status columns, the metric columns. Parquet, ZSTD, signed integers; footer key-value metadata gearsweep.schema_version, gearsweep.spec_hash, gearsweep.engine_version, gearsweep.units (JSON map column -> unit); every Arrow field carries its unit as field metadata `unit` (`1` dimensionless, `-` not a quantity). Column names of quantities end in their unit (`_m`, `_n`, `_hz`, `_s`, `_nm` for N m, `_m_s2` for m/s^2, `_rpm`, ...).",
             "head": runs_head().iter().map(col_json).collect::<Vec<_>>(),
             "axes": {
                 "name": "<system key path with `.` replaced by `__` and `[i]` by `__i`>, e.g. operating__sun_speed_rpm",
@@ -296,4 +326,51 @@ pub fn table_schema_json(kind: TableKind) -> String {
         }),
     };
     serde_json::to_string_pretty(&v).expect("a JSON value serialises")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The name of every metric that is a quantity ends in its unit, so a reader never needs
+    /// the schema to know it (the suffixes of the system file: `_m`, `_hz`, `_nm`, …).
+    #[test]
+    fn quantity_columns_name_their_unit() {
+        let suffix = |unit: &str| -> Option<&str> {
+            Some(match unit {
+                "1" | NO_UNIT => return None,
+                "m" => "_m",
+                "N" => "_n",
+                "N m" => "_nm",
+                "Hz" => "_hz",
+                "s" => "_s",
+                "m/s^2" => "_m_s2",
+                "rpm" => "_rpm",
+                other => panic!("unit `{other}` has no suffix rule"),
+            })
+        };
+        for c in METRIC_COLUMNS {
+            if let Some(sfx) = suffix(c.unit) {
+                assert!(
+                    c.name.ends_with(sfx),
+                    "{} ({}) should end in {sfx}",
+                    c.name,
+                    c.unit
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn every_field_carries_its_unit() {
+        let cols = runs_columns(&[]);
+        let schema = arrow_schema(&cols);
+        for (f, c) in schema.fields().iter().zip(&cols) {
+            assert!(!c.unit.is_empty(), "{}", c.name);
+            assert_eq!(f.metadata().get(UNIT_KEY), Some(&c.unit), "{}", c.name);
+        }
+        for c in EXECUTION_COLUMNS {
+            assert!(cols.iter().any(|d| d.name == c), "{c}");
+        }
+    }
 }

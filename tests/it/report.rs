@@ -423,16 +423,16 @@ fn report_on_a_small_speed_sweep() {
     assert!(marks >= 4, "{marks} marks");
     let rim = read_csv(&rep.join("run-rim.csv"));
     let chosen = &rim.iter().find(|r| !r.run_id.is_empty()).unwrap().run_id;
-    let f_mesh = d.runs[&(chosen.clone(), "f_mesh".to_string())];
+    let f_mesh = d.runs[&(chosen.clone(), "f_mesh_hz".to_string())];
     assert!(
         rim.iter()
-            .any(|r| r.x_src == "runs:f_mesh" && r.x == f_mesh)
+            .any(|r| r.x_src == "runs:f_mesh_hz" && r.x == f_mesh)
     );
     // The default run is the flexible run with the largest rim fluctuation.
     let best = d
         .runs
         .iter()
-        .filter(|((_, c), _)| c == "rim_fluct_p2p")
+        .filter(|((_, c), _)| c == "rim_fluct_p2p_m")
         .max_by(|a, b| a.1.total_cmp(b.1))
         .unwrap();
     assert_eq!(&best.0.0, chosen);
@@ -475,6 +475,94 @@ fn report_resimulates_a_run_without_time_series() {
         rim.iter()
             .filter(|r| !r.run_id.is_empty())
             .all(|r| r.run_id == id)
+    );
+}
+
+/// Every file under `dir` (relative path → bytes).
+fn tree(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let rel = p.strip_prefix(dir).unwrap().display().to_string();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+/// A dataset is self-contained: moved to another path after its sweep file, system file and
+/// modal table are gone, and reported from another working directory, it gives the same
+/// report, every figure (the re-simulated run figures and the resonance marks need the frozen
+/// system and its modal table). The system lives in a sibling folder (`../sys/`), so the
+/// frozen layout has to reproduce a `..` path.
+#[test]
+fn a_dataset_moved_elsewhere_reports_the_same() {
+    let t = tempfile::tempdir().unwrap();
+    let (sweeps, sys) = (t.path().join("sweeps"), t.path().join("sys"));
+    std::fs::create_dir_all(&sweeps).unwrap();
+    std::fs::create_dir_all(&sys).unwrap();
+    std::fs::copy(system("paper-l-ring.toml"), sys.join("ring.toml")).unwrap();
+    std::fs::copy(
+        system("paper-l-ring-modes.csv"),
+        sys.join("paper-l-ring-modes.csv"),
+    )
+    .unwrap();
+    let sweep = write(
+        &sweeps,
+        "move.toml",
+        &format!(
+            "name = \"move\"\nsystem = \"../sys/ring.toml\"\n[axes]\n\"ring.model\" = [\"rigid\", \"modal\"]\n\
+             \"operating.sun_speed_rpm\" = [3000, 3400]\n[output]\nbatch_size = 2\n[set]\n{CHEAP}"
+        ),
+    );
+    let data = t.path().join("ds");
+    let o = bin()
+        .current_dir(&sweeps)
+        .args(["run", "move.toml", "-o", s(&data), "-j", "2", "--quiet"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(data.join("inputs/frozen.json").is_file());
+    let here = t.path().join("rep-here");
+    report(&data, &here, &[]);
+    // Move the dataset, remove every input, report from elsewhere.
+    let moved = t.path().join("elsewhere").join("ds");
+    std::fs::create_dir_all(moved.parent().unwrap()).unwrap();
+    std::fs::rename(&data, &moved).unwrap();
+    std::fs::remove_dir_all(&sys).unwrap();
+    std::fs::remove_file(&sweep).unwrap();
+    let there = t.path().join("rep-there");
+    let o = bin()
+        .current_dir(t.path().join("elsewhere"))
+        .args(["report", "ds", "-o", s(&there)])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (a, b) = (tree(&here), tree(&there));
+    assert_eq!(
+        a.keys().collect::<Vec<_>>(),
+        b.keys().collect::<Vec<_>>(),
+        "the moved dataset's report has other files"
+    );
+    for name in ["run-rim", "run-mesh-forces", "campbell", "fig12-internal"] {
+        assert!(a.contains_key(&format!("{name}.csv")), "{name}.csv missing");
+    }
+    for (k, v) in &a {
+        if k.ends_with(".csv") || k.ends_with(".svg") {
+            assert!(&b[k] == v, "{k} differs after the move");
+        }
+    }
+    let html = String::from_utf8_lossy(&b["index.html"]).to_string();
+    assert!(!html.contains("could not be re-planned"), "{html}");
+    assert!(
+        html.contains("re-simulated it from the frozen sweep"),
+        "{html}"
     );
 }
 

@@ -110,8 +110,8 @@ fn stiff_modal_ring_equals_rigid_ring() {
     )
     .unwrap();
     for k in [
-        "rms_rel_acc_sun_mean",
-        "rms_rel_acc_ring_mean",
+        "rms_rel_acc_sun_mean_m_s2",
+        "rms_rel_acc_ring_mean_m_s2",
         "dynamic_factor_sun",
         "dynamic_factor_ring",
         "load_sharing_sun_max",
@@ -119,7 +119,7 @@ fn stiff_modal_ring_equals_rigid_ring() {
         let (a, b) = (rigid.f64(k), stiff.f64(k));
         assert!(rel(b, a) < 5e-3, "{k}: rigid {a} vs 1e4× stiff modal {b}");
     }
-    let k = "rms_rel_acc_ring_mean";
+    let k = "rms_rel_acc_ring_mean_m_s2";
     assert!(rel(softer.f64(k), rigid.f64(k)) > rel(stiff.f64(k), rigid.f64(k)));
 }
 

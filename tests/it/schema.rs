@@ -19,17 +19,17 @@ fn system_schema_file_matches_code() {
 
 #[test]
 fn sweep_and_table_schema_files_match_code() {
-    for which in ["sweep", "runs", "spectra", "timeseries"] {
+    for (which, v) in [("sweep", 1), ("runs", 2), ("spectra", 2), ("timeseries", 2)] {
         let out = run(&["schema", which]);
         assert!(out.status.success(), "{which}");
         let printed: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         let file: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(root().join(format!("schemas/{which}.v1.json"))).unwrap(),
+            &std::fs::read_to_string(root().join(format!("schemas/{which}.v{v}.json"))).unwrap(),
         )
         .unwrap();
         assert_eq!(
             printed, file,
-            "schemas/{which}.v1.json is stale: regenerate with `gearsweep schema {which} > schemas/{which}.v1.json`"
+            "schemas/{which}.v{v}.json is stale: regenerate with `gearsweep schema {which} > schemas/{which}.v{v}.json`"
         );
     }
 }

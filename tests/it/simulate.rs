@@ -45,7 +45,7 @@ fn static_limit_at_10_rpm() {
         .unwrap()
         .value;
     let f_static = 25048.3 / (3.0 * r_b_mm * 1e-3);
-    for k in ["sun_force_mean", "ring_force_mean"] {
+    for k in ["sun_force_mean_n", "ring_force_mean_n"] {
         for f in list(&v, k) {
             assert!(rel(f, f_static) < 5e-3, "{k}: {f} vs {f_static}");
         }
@@ -68,10 +68,10 @@ fn static_limit_at_10_rpm() {
 fn halving_the_step_changes_rms_metrics_below_one_percent() {
     let p = system("paper-l-ring.toml");
     let keys = [
-        "rms_rel_acc_sun_mean",
-        "rms_rel_acc_sun_max",
-        "rms_rel_acc_ring_mean",
-        "rms_rel_acc_ring_max",
+        "rms_rel_acc_sun_mean_m_s2",
+        "rms_rel_acc_sun_max_m_s2",
+        "rms_rel_acc_ring_mean_m_s2",
+        "rms_rel_acc_ring_max_m_s2",
     ];
     for rpm in ["500", "1128", "3000", "7000"] {
         let a = sim(&p, &["--speed-rpm", rpm]);
@@ -167,8 +167,8 @@ fn newmark_converges_to_rk4_on_the_reference_run() {
         ],
     );
     for k in [
-        "rms_rel_acc_sun_mean",
-        "rms_rel_acc_ring_mean",
+        "rms_rel_acc_sun_mean_m_s2",
+        "rms_rel_acc_ring_mean_m_s2",
         "dynamic_factor_sun",
     ] {
         let (x, y) = (a[k].as_f64().unwrap(), b[k].as_f64().unwrap());
@@ -194,7 +194,7 @@ fn simulate_out_writes_a_one_run_dataset() {
             out.to_str().unwrap(),
         ],
     );
-    assert!(v["rms_rel_acc_sun_mean"].as_f64().unwrap() > 0.0);
+    assert!(v["rms_rel_acc_sun_mean_m_s2"].as_f64().unwrap() > 0.0);
     for t in ["runs", "spectra", "timeseries"] {
         let n = std::fs::read_dir(out.join(t)).unwrap().count();
         assert_eq!(n, 1, "{t}");
@@ -247,7 +247,7 @@ fn reference_run_step_plan_is_pinned() {
         out.metric("steps"),
         Some(&gearsweep::post::record::Value::I64(STEPS as i64))
     );
-    let t_tr = out.f64("transient_duration");
+    let t_tr = out.f64("transient_duration_s");
     assert_eq!(t_tr, TRANSIENT_STEPS as f64 * s.plan.dt);
 }
 

@@ -38,15 +38,15 @@ fn periodic_start_of_a_linear_system_is_its_steady_state() {
     let t_tr = gearsweep::solve::start::transient_time(&p.start.modes, p.start.scale, 1e-3);
     assert!(t_tr < 0.15, "planned transient {t_tr} s");
     let (none, long) = (run(&base, "0.999"), run(&base, "1e-9"));
-    assert!(none.f64("transient_duration") < 1e-3);
+    assert!(none.f64("transient_duration_s") < 1e-3);
     assert!(
-        long.f64("transient_duration") > 0.2,
+        long.f64("transient_duration_s") > 0.2,
         "{}",
-        long.f64("transient_duration")
+        long.f64("transient_duration_s")
     );
     for key in [
-        "rms_rel_acc_sun_mean",
-        "rms_rel_acc_ring_mean",
+        "rms_rel_acc_sun_mean_m_s2",
+        "rms_rel_acc_ring_mean_m_s2",
         "dynamic_factor_sun",
         "dynamic_factor_ring",
         "load_sharing_sun_max",
@@ -73,8 +73,8 @@ fn periodic_start_of_a_linear_system_is_its_steady_state() {
 fn short_matches_long(base: &[(&str, &str)]) -> (RunOutput, RunOutput) {
     let (short, long) = (run(base, "1e-3"), run(base, "1e-9"));
     for key in [
-        "rms_rel_acc_sun_max",
-        "rms_rel_acc_ring_max",
+        "rms_rel_acc_sun_max_m_s2",
+        "rms_rel_acc_ring_max_m_s2",
         "dynamic_factor_sun",
         "dynamic_factor_ring",
         "load_sharing_sun_max",
@@ -97,8 +97,8 @@ fn later_picard_steps_shorten_the_transient_without_loss() {
     let p = prepared(&base);
     assert!(p.start.periodic && p.start.picard_steps >= 2);
     let (short, long) = short_matches_long(&base);
-    assert!(short.f64("transient_duration") < 0.1);
-    assert!(long.f64("transient_duration") > 1.0);
+    assert!(short.f64("transient_duration_s") < 0.1);
+    assert!(long.f64("transient_duration_s") > 1.0);
     let (a, b) = (
         short.f64("load_sharing_ring_max"),
         long.f64("load_sharing_ring_max"),
@@ -118,7 +118,7 @@ fn periodic_start_where_only_the_sharp_contact_bound_clears() {
     ];
     assert!(prepared(&base).start.periodic);
     let (short, _) = short_matches_long(&base);
-    assert!(short.f64("transient_duration") < 0.15);
+    assert!(short.f64("transient_duration_s") < 0.15);
     assert_eq!(short.f64("contact_loss_sun"), 0.0);
 }
 

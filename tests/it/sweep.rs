@@ -56,7 +56,8 @@ fn parts(dir: &Path, table: &str) -> Vec<PathBuf> {
     v
 }
 
-/// grid_index → (every column but `shard` and `wall_time`, as text) over all runs parts;
+/// grid_index → (every column but the execution columns `shard`, `wall_time_s` and
+/// `finished_at`, as text) over all runs parts;
 /// panics on a duplicate grid index.
 fn runs_rows(dir: &Path) -> BTreeMap<i64, String> {
     let mut out = BTreeMap::new();
@@ -73,7 +74,7 @@ fn runs_rows(dir: &Path) -> BTreeMap<i64, String> {
             for r in 0..b.num_rows() {
                 let mut row = String::new();
                 for (f, c) in b.schema().fields().iter().zip(b.columns()) {
-                    if f.name() == "shard" || f.name() == "wall_time" {
+                    if gearsweep::sweep::tables::EXECUTION_COLUMNS.contains(&f.name().as_str()) {
                         continue;
                     }
                     row.push_str(&format!("{}={:?};", f.name(), c.slice(r, 1)));
@@ -442,7 +443,7 @@ fn dataset_layout_footer_metadata_and_spectra() {
     assert_eq!(kv["gearsweep.engine_version"], env!("CARGO_PKG_VERSION"));
     let units: serde_json::Value = serde_json::from_str(&kv["gearsweep.units"]).unwrap();
     assert_eq!(units["operating__sun_speed_rpm"], "rpm");
-    assert_eq!(units["f_mesh"], "Hz");
+    assert_eq!(units["f_mesh_hz"], "Hz");
     let schema = batches[0].schema();
     let names: Vec<&str> = schema.fields().iter().map(|f| f.name().as_str()).collect();
     assert_eq!(
@@ -965,7 +966,7 @@ fn k8s_writes_an_indexed_job_manifest() {
             "2",
             "--memory",
             "2Gi",
-            "-o",
+            "--manifest",
             s(&file),
         ])
         .output()
@@ -1063,7 +1064,7 @@ fn k8s_writes_an_indexed_job_manifest() {
             "r",
             "--image",
             "i:1",
-            "-o",
+            "--manifest",
             s(&target),
         ];
         let mut extra = args.clone();

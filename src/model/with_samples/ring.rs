@@ -24,6 +24,38 @@ fn fails(text: &str) -> SpecError {
     parse_ring_modes("m.csv", text, 0.02).expect_err("must fail")
 }
 
+/// The shipped modal table saved by a spreadsheet program (UTF-8 byte order mark, CRLF line
+/// ends, every field quoted) reads as the table itself.
+#[test]
+fn a_spreadsheet_saved_table_reads_as_the_plain_one() {
+    let plain = include_str!("../../../sweeps/systems/paper-l-ring-modes.csv");
+    let quoted: String = plain
+        .lines()
+        .map(|l| {
+            if l.trim_start().starts_with('#') || l.trim().is_empty() {
+                l.to_string()
+            } else {
+                l.split(',')
+                    .map(|f| format!("\"{f}\""))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            }
+        })
+        .map(|l| l + "\r\n")
+        .collect();
+    let excel = format!("\u{feff}{quoted}");
+    let a = parse_ring_modes("m.csv", plain, 0.02).unwrap();
+    let b = parse_ring_modes("m.csv", &excel, 0.02).unwrap();
+    assert!(!a.is_empty());
+    assert_eq!(a, b);
+    // A quoted label may hold the separator.
+    let t = table("\"NC, up\",2069,,17.1,0,cos,1,0,nodal-circle-up");
+    assert_eq!(
+        parse_ring_modes("m.csv", &t, 0.02).unwrap()[1].label,
+        "NC, up"
+    );
+}
+
 #[test]
 fn parses_a_table_with_default_damping() {
     let t = table("NC,2069,,17.1,0,cos,1,0,nodal-circle-up");

@@ -146,6 +146,7 @@ pub fn open_dataset(
         );
         commit_file(layout, &frozen_path, frozen.as_bytes())?;
     }
+    super::freeze_inputs(layout, plan)?;
     Ok(existed)
 }
 
@@ -164,10 +165,10 @@ fn check_manifest(layout: &Layout, plan: &Plan) -> Result<(), StoreError> {
 
 /// A folder without a manifest may be used for a new dataset if it is absent, empty, or holds
 /// only what another shard creating the same dataset right now writes (its folders, and its
-/// frozen spec once renamed in); `.logs` and `.slurm` are written by `gearsweep slurm` before
+/// frozen spec once renamed in, its frozen inputs); `.logs` and `.slurm` are written by `gearsweep slurm` before
 /// the first task runs.
 fn check_new_folder(layout: &Layout) -> Result<(), StoreError> {
-    const OURS: [&str; 10] = [
+    const OURS: [&str; 11] = [
         "runs",
         "spectra",
         "timeseries",
@@ -178,6 +179,7 @@ fn check_new_folder(layout: &Layout) -> Result<(), StoreError> {
         ".slurm",
         "sweep.toml",
         "sweep.json",
+        super::INPUTS_DIR,
     ];
     if !layout.root.exists() {
         return Ok(());

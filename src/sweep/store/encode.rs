@@ -7,11 +7,11 @@ use std::sync::Arc;
 
 use arrow::array::{
     ArrayRef, BooleanBuilder, Float64Builder, Int64Array, Int64Builder, ListBuilder, RecordBatch,
-    StringBuilder,
+    StringBuilder, TimestampMicrosecondArray,
 };
 use arrow::datatypes::SchemaRef;
 use parquet::arrow::ArrowWriter;
-use parquet::basic::{Compression, ZstdLevel};
+use parquet::basic::{ColumnOrder, Compression, ZstdLevel};
 use parquet::file::metadata::KeyValue;
 use parquet::file::properties::WriterProperties;
 
@@ -233,7 +233,7 @@ fn axis_column(ty: AxisType, i: usize, recs: &[&RunRecord]) -> ArrayRef {
     }
 }
 
-/// `status` (`ok` / `failed`) and `error` (the failure message, null when ok).
+/// `status` (`ok` / `failed`), `error` (the failure message, null when ok) and `finished_at`.
 fn push_status_columns(recs: &[&RunRecord], cols: &mut Vec<ArrayRef>) {
     let mut st = StringBuilder::new();
     let mut er = StringBuilder::new();
@@ -251,6 +251,8 @@ fn push_status_columns(recs: &[&RunRecord], cols: &mut Vec<ArrayRef>) {
     }
     cols.push(Arc::new(st.finish()));
     cols.push(Arc::new(er.finish()));
+    let at = TimestampMicrosecondArray::from_iter_values(recs.iter().map(|r| r.finished_at_us));
+    cols.push(Arc::new(at.with_timezone("UTC")));
 }
 
 /// Fill builder `$b` with metric `$m` of every record: null for failed runs and null values,
@@ -373,8 +375,78 @@ pub fn parquet_bytes(
     for b in batches {
         w.write(b)?;
     }
-    w.close()?;
+    let meta = w.close()?;
+    let orders = meta
+        .file_metadata()
+        .column_orders()
+        .cloned()
+        .unwrap_or_default();
+    type_defined_float_orders(&mut buf, &orders)?;
     Ok(buf)
+}
+
+/// Thrift compact bytes of one `ColumnOrder` union element: field 1 (`TYPE_ORDER`) or field 2
+/// (`IEEE_754_TOTAL_ORDER`), an empty struct, the union's stop byte.
+const TYPE_ORDER_BYTES: [u8; 3] = [0x1C, 0x00, 0x00];
+const IEEE_754_ORDER_BYTES: [u8; 3] = [0x2C, 0x00, 0x00];
+
+/// Declare the float columns' statistics in `TYPE_DEFINED_ORDER` instead of
+/// `IEEE_754_TOTAL_ORDER`, in place in the footer of the Parquet file `buf`.
+///
+/// Why: parquet-rs 60 marks every FLOAT/DOUBLE column with the `IEEE_754_TOTAL_ORDER` column
+/// order (Parquet format 2.12) and writes its statistics only to `min_value`/`max_value`
+/// (the deprecated `min`/`max` only for signed sort orders). A reader that does not know that
+/// union member (Arrow C++ through pyarrow 26) takes the column order as undefined, reads
+/// the deprecated `min`/`max`, finds none and reports `has_min_max: False`: no row group or
+/// file is pruned by a float predicate. Under the type-defined order a DOUBLE is compared as
+/// a signed float with NaN left out of the statistics, which is what the writer computed
+/// (NaN skipped; its total order puts −0.0 below +0.0, as the type-defined rules ask of
+/// writers), so the statistics stay exact and every reader uses them.
+///
+/// Both union members encode to three bytes, so the footer keeps its length and every offset
+/// in it; `column_orders` is the last field the writer emits (no encryption), so its bytes end
+/// right before the footer's stop byte. A layout other than that expected is an error, not a
+/// silent no-op (a test reads the orders back).
+fn type_defined_float_orders(buf: &mut [u8], orders: &[ColumnOrder]) -> Result<(), EncodeError> {
+    let bad = |why: &str| {
+        EncodeError::Parquet(parquet::errors::ParquetError::General(format!(
+            "footer column orders: {why}"
+        )))
+    };
+    if !orders.contains(&ColumnOrder::IEEE_754_TOTAL_ORDER) {
+        return Ok(());
+    }
+    let n = buf.len();
+    if n < 12 || &buf[n - 4..] != b"PAR1" {
+        return Err(bad("no Parquet footer"));
+    }
+    let footer_len = u32::from_le_bytes(buf[n - 8..n - 4].try_into().expect("4 bytes")) as usize;
+    let end = (n - 8).checked_sub(1).ok_or_else(|| bad("empty footer"))?;
+    if footer_len > n - 8 || buf[end] != 0x00 {
+        return Err(bad("footer does not end in a stop byte"));
+    }
+    let elems = 3 * orders.len();
+    let start = end
+        .checked_sub(elems)
+        .ok_or_else(|| bad("footer too short"))?;
+    for (i, o) in orders.iter().enumerate() {
+        let at = start + 3 * i;
+        let want = match o {
+            ColumnOrder::IEEE_754_TOTAL_ORDER => IEEE_754_ORDER_BYTES,
+            ColumnOrder::TYPE_DEFINED_ORDER(_) => TYPE_ORDER_BYTES,
+            _ => return Err(bad("a column order other than type-defined or IEEE 754")),
+        };
+        if buf[at..at + 3] != want {
+            return Err(bad("unexpected bytes where the orders should be"));
+        }
+    }
+    for (i, o) in orders.iter().enumerate() {
+        if *o == ColumnOrder::IEEE_754_TOTAL_ORDER {
+            let at = start + 3 * i;
+            buf[at..at + 3].copy_from_slice(&TYPE_ORDER_BYTES);
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -408,6 +480,7 @@ mod tests {
             grid_index: g,
             run_id: format!("id{g}"),
             shard: 0,
+            finished_at_us: 1_700_000_000_000_000,
             axes: vec![toml::Value::Integer(3)],
             outcome: metrics
                 .map(|metrics| RunOutput {
@@ -449,5 +522,51 @@ mod tests {
             "{e}"
         );
         assert!(e.to_string().starts_with("run 7: metric `"), "{e}");
+    }
+
+    /// The float columns of a written part declare the type-defined order and keep their
+    /// statistics (the footer patch of `type_defined_float_orders` parses back).
+    #[test]
+    fn float_columns_are_written_in_the_type_defined_order_with_statistics() {
+        use parquet::file::reader::{FileReader, SerializedFileReader};
+        let s = schemas();
+        let mut metrics = vec![MValue::Null; METRIC_COLUMNS.len()];
+        let m = METRIC_COLUMNS
+            .iter()
+            .position(|c| c.ty == ColumnType::F64)
+            .unwrap();
+        metrics[m] = MValue::F64(-2.5);
+        let mut hi = metrics.clone();
+        hi[m] = MValue::F64(8000.5);
+        let (a, b) = (record(0, Some(metrics)), record(1, Some(hi)));
+        let batch = encode_runs(&s, &[&a, &b]).unwrap();
+        let bytes = parquet_bytes(&s, TableKind::Runs, &[batch], &[]).unwrap();
+        let mut f = tempfile::tempfile().unwrap();
+        std::io::Write::write_all(&mut f, &bytes).unwrap();
+        let r = SerializedFileReader::new(f).unwrap();
+        let md = r.metadata();
+        let orders = md.file_metadata().column_orders().unwrap();
+        assert!(
+            !orders.contains(&ColumnOrder::IEEE_754_TOTAL_ORDER),
+            "{orders:?}"
+        );
+        let leaf = md
+            .file_metadata()
+            .schema_descr()
+            .columns()
+            .iter()
+            .position(|c| c.name() == METRIC_COLUMNS[m].name)
+            .unwrap();
+        assert_eq!(
+            orders[leaf],
+            ColumnOrder::TYPE_DEFINED_ORDER(parquet::basic::SortOrder::SIGNED)
+        );
+        let st = md.row_group(0).column(leaf).statistics().unwrap();
+        match st {
+            parquet::file::statistics::Statistics::Double(v) => {
+                assert_eq!((v.min_opt(), v.max_opt()), (Some(&-2.5), Some(&8000.5)));
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }

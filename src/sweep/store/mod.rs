@@ -5,7 +5,8 @@
 //! beside them `.staging/`, `.status/`, `.quarantine/`), encoding [`RunRecord`]s as Arrow
 //! record batches, writing a part durably (staging file, fsync, rename, fsync of the folder;
 //! spectra and time-series parts before the runs part), and reading the committed state back
-//! (which runs are done, which parts are damaged or orphaned).
+//! (which runs are done, which parts are damaged or orphaned). `inputs/` holds a copy of every
+//! input file of the sweep (`inputs`).
 //!
 //! Part names are deterministic: `part-s{shard}-b{batch}-g{first}-{last}.parquet` from the
 //! shard, the batch number (first grid index / batch size) and the first and last grid index
@@ -19,6 +20,7 @@
 mod commit;
 mod compact;
 mod encode;
+mod inputs;
 mod scan;
 
 use std::fs;
@@ -34,6 +36,9 @@ pub use commit::{
 };
 pub use compact::{CompactReport, compact};
 pub use encode::{EncodeError, Schemas, encode_channels, encode_runs, parquet_bytes};
+pub use inputs::{
+    FILE_KEYS, FrozenIndex, INPUTS_DIR, freeze_inputs, frozen_sweep_dir, replan_frozen,
+};
 pub use scan::{Bits, ORPHAN_AGE, PartInfo, ScanResult, read_part, scan};
 
 /// Errors of the store.
@@ -95,6 +100,9 @@ pub struct RunRecord {
     pub run_id: String,
     /// Shard that computed it.
     pub shard: u64,
+    /// When the run finished computing: microseconds since 1970-01-01 UTC (the `finished_at`
+    /// column).
+    pub finished_at_us: i64,
     /// Axis values, one per plan column.
     pub axes: Vec<toml::Value>,
     /// Output, or the failure message.
@@ -206,4 +214,11 @@ impl Manifest {
         serde_json::from_str(&text)
             .map_err(|e| StoreError::NotADataset(format!("{}: damaged manifest: {e}", p.display())))
     }
+}
+
+/// The current time as microseconds since 1970-01-01 UTC (for [`RunRecord::finished_at_us`]).
+pub fn now_us() -> i64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| i64::try_from(d.as_micros()).unwrap_or(i64::MAX))
 }
