@@ -17,7 +17,7 @@ import polars as pl
 import pyarrow.dataset as ds
 
 ARROW = {"float64": "double", "int64": "int64", "string": "string", "bool": "bool",
-         "list<float64>": "list<element: double>"}
+         "list<float64>": "list<element: double>", "timestamp[us, UTC]": "timestamp[us, tz=UTC]"}
 
 
 def fail(msg):

@@ -3,7 +3,7 @@ so a float predicate skips the row groups (and files) whose min/max exclude it.
 
 1. Every DOUBLE column chunk with a non-null value has min/max statistics pyarrow accepts
    (`has_min_max`), in every runs part.
-2. For `rms_rel_acc_ring_mean > t`, with t the median of the parts' maxima, pyarrow keeps
+2. For `rms_rel_acc_ring_mean_m_s2 > t`, with t the median of the parts' maxima, pyarrow keeps
    exactly the row groups whose maximum exceeds t (counted by `ParquetFileFragment.subset`,
    which prunes by statistics), fewer than all, and the filtered scan returns exactly the rows
    above t.
@@ -18,7 +18,7 @@ import pyarrow.compute as pc
 import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
-COL = "rms_rel_acc_ring_mean"
+COL = "rms_rel_acc_ring_mean_m_s2"
 
 
 def fail(msg):

@@ -429,6 +429,7 @@ fn dataset_layout_footer_metadata_and_spectra() {
         ".staging",
         ".status",
         ".quarantine",
+        "inputs/frozen.json",
     ] {
         assert!(out_dir.join(p).exists(), "{p}");
     }
@@ -438,7 +439,7 @@ fn dataset_layout_footer_metadata_and_spectra() {
     assert_eq!(runs.len(), 10); // 40 runs, batches of 4
     let (batches, kv) = read_batches(&runs[0]);
     let kv: BTreeMap<_, _> = kv.into_iter().collect();
-    assert_eq!(kv["gearsweep.schema_version"], "1");
+    assert_eq!(kv["gearsweep.schema_version"], "2");
     assert_eq!(kv["gearsweep.spec_hash"].len(), 64);
     assert_eq!(kv["gearsweep.engine_version"], env!("CARGO_PKG_VERSION"));
     let units: serde_json::Value = serde_json::from_str(&kv["gearsweep.units"]).unwrap();
@@ -458,9 +459,23 @@ fn dataset_layout_footer_metadata_and_spectra() {
             "error"
         ]
     );
+    assert_eq!(names[7], "finished_at");
     assert_eq!(
         names.len(),
-        7 + gearsweep::post::record::METRIC_COLUMNS.len()
+        8 + gearsweep::post::record::METRIC_COLUMNS.len()
+    );
+    // Every field names its unit in the Arrow metadata, as the footer's units map does.
+    for f in schema.fields() {
+        assert_eq!(
+            f.metadata().get("unit").map(String::as_str),
+            units[f.name()].as_str(),
+            "{}",
+            f.name()
+        );
+    }
+    assert_eq!(
+        schema.field_with_name("f_mesh_hz").unwrap().metadata()["unit"],
+        "Hz"
     );
     let meta = ParquetRecordBatchReaderBuilder::try_new(std::fs::File::open(&runs[0]).unwrap())
         .unwrap()
@@ -766,7 +781,8 @@ fn schema_command_prints_table_schemas() {
     let v = run_json(&["schema", "runs"]);
     let metrics = v["metrics"].as_array().unwrap();
     assert_eq!(metrics.len(), gearsweep::post::record::METRIC_COLUMNS.len());
-    assert_eq!(metrics[0]["name"], "sun_speed_rpm");
+    assert_eq!(metrics[0]["name"], "sun_torque_nm");
+    assert_eq!(metrics[0]["unit"], "N m");
     let v = run_json(&["schema", "spectra"]);
     assert!(
         v["columns"]
@@ -1082,4 +1098,134 @@ fn k8s_writes_an_indexed_job_manifest() {
         assert!(err.contains(what), "{a:?}: expected `{what}` in {err}");
         assert!(!target.exists(), "{a:?}: wrote the manifest");
     }
+}
+
+/// `run --json` reports the shard's counts and the next commands; without it the last line
+/// names the results folder and what to run next. `-o`, `-j` and the `GEARSWEEP_OUT` /
+/// `GEARSWEEP_THREADS` defaults reach the same arguments.
+#[test]
+fn run_reports_where_the_results_are_and_takes_its_defaults_from_the_environment() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = sweep_file(
+        dir.path(),
+        "g.toml",
+        &format!(
+            "[axes]\n\"operating.sun_speed_rpm\" = [3000, 3500]\n[output]\nbatch_size = 2\n{CHEAP}"
+        ),
+    );
+    let out_dir = dir.path().join("o");
+    let o = bin()
+        .args(["run", s(&f), "--json", "-q"])
+        .env("GEARSWEEP_OUT", &out_dir)
+        .env("GEARSWEEP_THREADS", "1")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["out"], s(&out_dir));
+    assert_eq!(
+        (v["in_shard"].as_u64(), v["computed"].as_u64()),
+        (Some(2), Some(2))
+    );
+    assert_eq!(v["next"][0], format!("gearsweep status {}", s(&out_dir)));
+    assert_eq!(v["next"][1], format!("gearsweep report {}", s(&out_dir)));
+    // Text form, flags instead of the environment: the dataset resumes, nothing to compute.
+    let o = run(&["run", s(&f), "-o", s(&out_dir), "-j", "1", "-q"]);
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let last = text.lines().last().unwrap();
+    assert_eq!(
+        last,
+        format!(
+            "results in {0}; next: gearsweep status {0}; gearsweep report {0}",
+            s(&out_dir)
+        ),
+        "{text}"
+    );
+    // status takes the folder from GEARSWEEP_OUT.
+    let o = bin()
+        .args(["status", "--json"])
+        .env("GEARSWEEP_OUT", &out_dir)
+        .output()
+        .unwrap();
+    let st: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(st["done"], 2);
+}
+
+/// A frozen input that changed since the dataset was created is refused (exit 2, nothing
+/// computed), like a changed sweep: the dataset's runs were computed from the frozen copy.
+#[test]
+fn a_changed_input_file_is_refused_on_resume() {
+    let dir = tempfile::tempdir().unwrap();
+    let modes = std::fs::read_to_string(system("paper-l-ring-modes.csv")).unwrap();
+    let sys = write(
+        dir.path(),
+        "sys.toml",
+        &std::fs::read_to_string(system("paper-l-ring.toml")).unwrap(),
+    );
+    write(dir.path(), "paper-l-ring-modes.csv", &modes);
+    let f = write(
+        dir.path(),
+        "m.toml",
+        &format!(
+            "name = \"m\"\nsystem = \"{}\"\n[axes]\n\"operating.sun_speed_rpm\" = [3000]\n{CHEAP}",
+            sys.file_name().unwrap().to_str().unwrap()
+        ),
+    );
+    let out_dir = dir.path().join("o");
+    let o = run(&["run", s(&f), "-o", s(&out_dir), "-j", "1", "-q"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read_to_string(out_dir.join("inputs/s/paper-l-ring-modes.csv")).unwrap(),
+        modes
+    );
+    write(
+        dir.path(),
+        "paper-l-ring-modes.csv",
+        &format!("{modes}\n# edited\n"),
+    );
+    let o = run(&["run", s(&f), "-o", s(&out_dir), "-j", "1", "-q"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("differs from its copy") && err.contains("use another --out"),
+        "{err}"
+    );
+}
+
+/// Completions and the man page come from the parser's definitions: they name every
+/// subcommand.
+#[test]
+fn completions_and_man_page_list_every_subcommand() {
+    let subs = [
+        "run",
+        "status",
+        "report",
+        "slurm",
+        "k8s",
+        "completions",
+        "man",
+    ];
+    for shell in ["bash", "zsh", "fish"] {
+        let o = run(&["completions", shell]);
+        assert!(o.status.success(), "{shell}");
+        let text = String::from_utf8_lossy(&o.stdout);
+        for sub in subs {
+            assert!(text.contains(sub), "{shell} completion lacks {sub}");
+        }
+    }
+    assert_eq!(run(&["completions", "tcsh"]).status.code(), Some(2));
+    let o = run(&["man"]);
+    assert!(o.status.success());
+    let page = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        page.starts_with(".ie") || page.contains(".TH gearsweep"),
+        "{page}"
+    );
+    for sub in subs {
+        assert!(page.contains(sub), "man page lacks {sub}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    assert!(run(&["man", "--dir", s(dir.path())]).status.success());
+    assert!(dir.path().join("gearsweep-run.1").is_file());
 }
