@@ -150,9 +150,19 @@ pub fn open_dataset(
     Ok(existed)
 }
 
-/// The dataset's manifest names this plan's spec hash, else [`StoreError::WrongSweep`].
+/// The dataset's manifest has this code's table version (else [`StoreError::NotADataset`]:
+/// parts of two versions would not form one table) and names this plan's spec hash (else
+/// [`StoreError::WrongSweep`]).
 fn check_manifest(layout: &Layout, plan: &Plan) -> Result<(), StoreError> {
     let m = Manifest::read(layout)?;
+    if m.schema_version != crate::sweep::tables::TABLE_SCHEMA_VERSION {
+        return Err(StoreError::NotADataset(format!(
+            "{} holds dataset tables v{}; this gearsweep writes v{} (other columns): use another --out",
+            layout.root.display(),
+            m.schema_version,
+            crate::sweep::tables::TABLE_SCHEMA_VERSION
+        )));
+    }
     if m.spec_hash != plan.spec_hash() {
         return Err(StoreError::WrongSweep {
             dir: layout.root.display().to_string(),
