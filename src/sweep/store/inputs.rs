@@ -12,7 +12,8 @@
 //! system file) and of the systems (modal tables, mesh tables: relative to the system file)
 //! resolves, as written, to a copy under `inputs/s/`. The names inside the systems are part of
 //! each run's identity (`run_id`), so they are never rewritten: the copies are laid out where
-//! the names point. A file named by an absolute path is not copied (it is read where it is).
+//! the names point. A file named by an absolute path is not copied (it is read where it is), and
+//! a sweep whose base system is named by an absolute path is not frozen at all.
 
 use std::collections::BTreeMap;
 use std::fs;
@@ -98,10 +99,12 @@ fn file_names(plan: &Plan) -> Vec<String> {
 }
 
 /// What to copy: (path relative to the sweep's folder as written, source path) pairs, and the
-/// depth of `_` levels the mirror needs.
-fn sources(plan: &Plan) -> (Vec<(PathBuf, PathBuf)>, usize) {
+/// depth of `_` levels the mirror needs; `None` when the sweep names its base system by an
+/// absolute path (a re-plan resolves that path as written, so it cannot point into the copy).
+fn sources(plan: &Plan) -> Option<(Vec<(PathBuf, PathBuf)>, usize)> {
     let mut out = Vec::new();
     let sys_dir: PathBuf = match system_path(plan) {
+        Some(p) if Path::new(&p).is_absolute() => return None,
         Some(p) => {
             let p = PathBuf::from(p);
             let name = p.file_name().map(PathBuf::from).unwrap_or_default();
@@ -122,7 +125,7 @@ fn sources(plan: &Plan) -> (Vec<(PathBuf, PathBuf)>, usize) {
         .map(|(rel, _)| ups(&normalise(rel)))
         .max()
         .unwrap_or(0);
-    (out, depth)
+    Some((out, depth))
 }
 
 /// Create the folders `raw` (relative to `base`, unnormalised) passes through, so that the
@@ -148,10 +151,13 @@ fn create_dirs_along(base: &Path, raw: &Path) -> Result<(), StoreError> {
 /// Copy the plan's inputs into `OUT/inputs/` (see the module doc). A copy that exists already
 /// must have the same bytes: a dataset was computed from its frozen inputs, and an input that
 /// changed since is refused ([`StoreError::NotADataset`], "use another --out"), like a changed
-/// sweep. The index `inputs/frozen.json` is written last.
+/// sweep. The index `inputs/frozen.json` is written last. A sweep whose base system is named by
+/// an absolute path is not frozen (no `inputs/`; its files are read where they are).
 pub fn freeze_inputs(layout: &Layout, plan: &Plan) -> Result<(), StoreError> {
     let root = layout.root.join(INPUTS_DIR);
-    let (files, depth) = sources(plan);
+    let Some((files, depth)) = sources(plan) else {
+        return Ok(());
+    };
     let mut sweep_dir = PathBuf::from("s");
     (0..depth).for_each(|_| sweep_dir.push("_"));
     let abs_sweep = root.join(&sweep_dir);
