@@ -15,6 +15,18 @@ pub struct Record {
     pub fields: Vec<String>,
 }
 
+/// The 1-based line of the first character at or after byte `at` that ends no line: the
+/// reader reports a record's position before the line end of the previous record when that
+/// end is CRLF, so the line end is skipped first.
+fn start_line(text: &str, at: usize) -> usize {
+    let b = text.as_bytes();
+    let mut i = at.min(b.len());
+    while i < b.len() && matches!(b[i], b'\r' | b'\n') {
+        i += 1;
+    }
+    1 + b[..i].iter().filter(|&&c| c == b'\n').count()
+}
+
 /// The records of a CSV `text` (`file` labels errors): a leading UTF-8 byte order mark is
 /// skipped; blank records (every field empty) and comment records (first field starting with
 /// `#`, after blanks) are left out; rows may have any number of fields (the callers check the
@@ -32,7 +44,9 @@ pub fn records(file: &str, text: &str) -> Result<Vec<Record>, SpecError> {
             let line = e.position().map(|p| p.line() as usize);
             err(file, line, "", format!("not a readable CSV record: {e}"))
         })?;
-        let line = r.position().map_or(0, |p| p.line() as usize);
+        let line = r
+            .position()
+            .map_or(0, |p| start_line(text, p.byte() as usize));
         let fields: Vec<String> = r.iter().map(str::to_string).collect();
         if fields.iter().all(String::is_empty) || fields[0].starts_with('#') {
             continue;

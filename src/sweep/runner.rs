@@ -654,7 +654,8 @@ mod tests {
         assert_eq!(sc.done.to_vec(), (0..10).collect::<Vec<_>>());
         assert_eq!(sc.failed.to_vec(), vec![2, 6, 8]);
         let bad = run_one(&p, 8, 0, &f, &Caches::new()).outcome.unwrap_err();
-        assert!(bad.contains("metric `sun_speed_rpm`"), "{bad}");
+        let first = crate::post::record::METRIC_COLUMNS[0].name;
+        assert!(bad.contains(&format!("metric `{first}`")), "{bad}");
         let names: Vec<&str> = sc.parts.iter().map(|p| p.name.as_str()).collect();
         assert_eq!(
             names,
@@ -669,6 +670,10 @@ mod tests {
         assert_eq!(r.outcome.unwrap_err(), "panic: boom at 300");
         let r = run_one(&p, 0, 0, &f, &Caches::new());
         let out = r.outcome.unwrap();
-        assert_eq!(out.metric("sun_speed_rpm"), Some(&Value::F64(100.0)));
+        // Run 0 is the 100 rpm point: its carrier frequency is that system's.
+        let sys = p.resolve(0).system.unwrap();
+        let f_c = sys.kinematics().unwrap().f_carrier;
+        assert_eq!(sys.operating().sun_speed_rpm, 100.0);
+        assert_eq!(out.metric("f_carrier_hz"), Some(&Value::F64(f_c)));
     }
 }
