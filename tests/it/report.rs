@@ -518,7 +518,7 @@ fn a_dataset_moved_elsewhere_reports_the_same() {
         "move.toml",
         &format!(
             "name = \"move\"\nsystem = \"../sys/ring.toml\"\n[axes]\n\"ring.model\" = [\"rigid\", \"modal\"]\n\
-             \"operating.sun_speed_rpm\" = [3000, 3400]\n[output]\nbatch_size = 2\n[set]\n{CHEAP}"
+             \"operating.sun_speed_rpm\" = [3000, 3400, 3800]\n[output]\nbatch_size = 2\n[set]\n{CHEAP}"
         ),
     );
     let data = t.path().join("ds");
