@@ -429,12 +429,13 @@ fn dataset_layout_footer_metadata_and_spectra() {
         ".staging",
         ".status",
         ".quarantine",
-        "inputs/frozen.json",
     ] {
         assert!(out_dir.join(p).exists(), "{p}");
     }
     let frozen = std::fs::read_to_string(out_dir.join("sweep.toml")).unwrap();
     assert!(frozen.contains("spec_hash = "));
+    // The sweep names its system by an absolute path: nothing to freeze (docs/SWEEPS.md §3).
+    assert!(!out_dir.join("inputs").exists());
     let runs = parts(&out_dir, "runs");
     assert_eq!(runs.len(), 10); // 40 runs, batches of 4
     let (batches, kv) = read_batches(&runs[0]);
