@@ -31,7 +31,7 @@ pub(crate) struct PlanArgs {
     calibrate: u64,
     /// Threads the time estimate assumes and the calibration runs on (default: available
     /// cores; at most 4 × the cores and at most the runs, as `run` clamps it).
-    #[arg(long)]
+    #[arg(short = 'j', long, env = "GEARSWEEP_THREADS")]
     threads: Option<usize>,
     /// Accept a grid of more than 10^9 runs.
     #[arg(long)]

@@ -13,7 +13,8 @@ use crate::sweep::tables::TableKind;
 /// Arguments of `status`.
 #[derive(Debug, clap::Args)]
 pub(crate) struct StatusArgs {
-    /// Dataset folder.
+    /// Dataset folder (default: $GEARSWEEP_OUT).
+    #[arg(env = "GEARSWEEP_OUT")]
     dir: PathBuf,
     /// Shard count to report by (default: the count of the shards that ran, from their
     /// status files, the latest if they differ; else the sweep file's `[output] shards`, else 1).

@@ -29,7 +29,7 @@ pub(crate) struct SlurmArgs {
     /// Sweep file (TOML).
     sweep: PathBuf,
     /// Dataset folder the tasks write into (shared by all tasks).
-    #[arg(long)]
+    #[arg(short = 'o', long, env = "GEARSWEEP_OUT")]
     out: PathBuf,
     /// Number of shards (array tasks 0..N-1).
     #[arg(long)]
@@ -69,7 +69,7 @@ pub(crate) struct SlurmArgs {
     #[arg(long, value_name = "LINE", allow_hyphen_values = true)]
     prelude: Vec<String>,
     /// Worker threads per task (also the task's `--cpus-per-task`). Default 1.
-    #[arg(long, default_value_t = 1)]
+    #[arg(short = 'j', long, default_value_t = 1)]
     threads: usize,
     /// The gearsweep binary the tasks run (default: this one); it must be on a path every
     /// node sees.

@@ -172,15 +172,26 @@ pub fn open_dataset(
         );
         commit_file(layout, &frozen_path, frozen.as_bytes())?;
     }
+    super::freeze_inputs(layout, plan)?;
     Ok(existed)
 }
 
-/// The dataset's manifest names this plan's spec hash (else [`StoreError::WrongSweep`]), its
-/// batch size and its shard count (else [`StoreError::LayoutMismatch`]): part names and batch
-/// boundaries follow from both, so a process with another layout would commit parts holding
-/// runs that parts of the dataset's layout already hold (every reader would see them twice).
+/// The dataset's manifest has this code's table version (else [`StoreError::NotADataset`]:
+/// parts of two versions would not form one table), names this plan's spec hash (else
+/// [`StoreError::WrongSweep`]), its batch size and its shard count (else
+/// [`StoreError::LayoutMismatch`]): part names and batch boundaries follow from both, so a
+/// process with another layout would commit parts holding runs that parts of the dataset's
+/// layout already hold (every reader would see them twice).
 fn check_manifest(layout: &Layout, plan: &Plan, shard_count: u64) -> Result<(), StoreError> {
     let m = Manifest::read(layout)?;
+    if m.schema_version != crate::sweep::tables::TABLE_SCHEMA_VERSION {
+        return Err(StoreError::NotADataset(format!(
+            "{} holds dataset tables v{}; this gearsweep writes v{} (other columns): use another --out",
+            layout.root.display(),
+            m.schema_version,
+            crate::sweep::tables::TABLE_SCHEMA_VERSION
+        )));
+    }
     if m.spec_hash != plan.spec_hash() {
         return Err(StoreError::WrongSweep {
             dir: layout.root.display().to_string(),
@@ -217,7 +228,7 @@ fn check_manifest(layout: &Layout, plan: &Plan, shard_count: u64) -> Result<(), 
 
 /// A folder without a manifest may be used for a new dataset if it is absent, empty, or holds
 /// only what another shard creating the same dataset right now writes (its folders, and its
-/// frozen spec once renamed in); `.logs` and `.slurm` are written by `gearsweep slurm` before
+/// frozen spec once renamed in, its frozen inputs); `.logs` and `.slurm` are written by `gearsweep slurm` before
 /// the first task runs.
 fn check_new_folder(layout: &Layout) -> Result<(), StoreError> {
     const OURS: [&str; 11] = [
@@ -232,6 +243,7 @@ fn check_new_folder(layout: &Layout) -> Result<(), StoreError> {
         ".slurm",
         "sweep.toml",
         "sweep.json",
+        super::INPUTS_DIR,
     ];
     if !layout.root.exists() {
         return Ok(());
