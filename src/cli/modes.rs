@@ -51,7 +51,8 @@ pub(super) fn run(a: &ModesArgs) -> Result<(), Failure> {
 }
 
 fn lumped_modes(sys: &crate::model::system::System, json: bool) -> Result<(), Failure> {
-    let report = ModesReport::lumped(sys).map_err(|e| Failure::Engine(e.into()))?;
+    let caches = crate::solve::run::Caches::new();
+    let report = ModesReport::lumped(sys, &caches).map_err(|e| Failure::Engine(e.into()))?;
     render(&report, json)
 }
 

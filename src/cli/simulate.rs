@@ -102,6 +102,9 @@ pub(super) fn run(a: &SimulateArgs) -> Result<(), Failure> {
         sets.push((k.trim().to_string(), v.trim().to_string()));
     }
     let sys = load_system_with(&a.system, &sets)?;
+    for w in sys.warnings() {
+        eprintln!("warning: {w}");
+    }
     if let Some(out) = &a.out {
         write_dataset(&a.system, &sets, out)?;
     }

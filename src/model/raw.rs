@@ -305,18 +305,39 @@ pub struct RawMaterial {
     pub density_kg_m3: Option<f64>,
 }
 
-/// Operating point. Give exactly one of `power_kw` and `sun_torque_nm`.
+/// Operating point: the sun speed, the rated load (exactly one of `power_kw` and
+/// `sun_torque_nm`) and the load law that carries the rated load to the speed of a run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RawOperating {
     /// Sun (input) speed in rpm (≥ 0).
     pub sun_speed_rpm: f64,
-    /// Transmitted power in kW (≥ 0); the sun torque is P/ω_s.
+    /// Rated power in kW (≥ 0), transmitted at `rated_speed_rpm`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub power_kw: Option<f64>,
-    /// Sun (input) torque in N·m (≥ 0).
+    /// Rated sun (input) torque in N·m (≥ 0).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub sun_torque_nm: Option<f64>,
+    /// Sun speed in rpm (> 0) at which the rated load is given. Needed to turn a rated power
+    /// into the torque of the `"torque"` law, or a rated torque into the power of the
+    /// `"power"` law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rated_speed_rpm: Option<f64>,
+    /// How the load follows the sun speed: `"torque"` (default; the rated sun torque at every
+    /// speed, as on a test rig with a torque-controlled brake) or `"power"` (the rated power at
+    /// every speed, T_s = P/ω_s).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub load: Option<LoadLaw>,
+}
+
+/// How the load of a run follows its sun speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, JsonSchema)]
+#[serde(rename_all = "kebab-case")]
+pub enum LoadLaw {
+    /// The rated sun torque at every speed.
+    Torque,
+    /// The rated power at every speed: T_s = P/ω_s.
+    Power,
 }
 
 /// Planets: how many, where, and how their meshes are phased.

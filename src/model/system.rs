@@ -14,7 +14,7 @@ use crate::model::geometry;
 use crate::model::lumped::{LumpedModel, MeshKind};
 use crate::model::material::Material;
 use crate::model::mesh_stiffness::MeshStiffness;
-use crate::model::operating::Operating;
+use crate::model::operating::{Operating, ToothLoad};
 use crate::model::planets::Planets;
 use crate::model::raw::{MeshVariation, RawSystem};
 use crate::model::ring::{self, RingInput, RingModel};
@@ -235,6 +235,7 @@ impl System {
         let ring = excitation::ring(map, raw.ring.as_ref())?;
         let mesh_stiffness =
             MeshStiffness::from_raw(map, raw.mesh.as_ref(), gears.as_ref(), &lumped, read)?;
+        ignored_mesh_keys(map, &raw, mesh_stiffness.variation())?;
         if let Some(g) = &gears {
             let mm = g.carrier_radius_mismatch / g.module;
             if mm > 0.02 {
@@ -254,7 +255,7 @@ impl System {
         let ring_input =
             RingInput::new(&ring, gears.as_ref(), &material, lumped.ring.radius, &name);
         let ring_model = ring::load(&ring_input, read)?;
-        Ok(Self {
+        let mut sys = Self {
             name,
             raw,
             gears,
@@ -270,7 +271,32 @@ impl System {
             ring,
             ring_model,
             warnings,
-        })
+        };
+        if let Some(w) = sys.tooth_load_warning() {
+            sys.warnings.push(w);
+        }
+        Ok(sys)
+    }
+
+    /// The nominal tooth load of the sun–planet mesh (`None` without tooth geometry).
+    pub fn tooth_load(&self) -> Option<ToothLoad> {
+        let g = self.gears.as_ref()?;
+        let k = self.kinematics()?;
+        Some(ToothLoad::of(g, &self.material, &k, self.planets.count))
+    }
+
+    /// Why the tooth load lies outside the range of the system's mesh-stiffness model
+    /// ([`ToothLoad::warning`]; a `constant` model has no range, a `table` model only the
+    /// contact-stress limit), `None` inside it.
+    pub fn tooth_load_warning(&self) -> Option<String> {
+        let t = self.tooth_load()?;
+        match self.mesh_variation() {
+            MeshVariation::Constant => None,
+            MeshVariation::Iso | MeshVariation::Pem => t.warning(),
+            MeshVariation::Table => t
+                .warning()
+                .filter(|_| t.contact_stress > crate::model::operating::MAX_CONTACT_STRESS_PA),
+        }
     }
 
     /// The `mesh.time_varying` setting of the mesh stiffness model.
@@ -295,6 +321,39 @@ impl System {
         let g = self.gears.as_ref()?;
         Some(Kinematics::of(g, &self.operating, self.planets.count))
     }
+}
+
+/// A `[lumped]` mesh stiffness is used only by `mesh.time_varying = "constant"`; under any
+/// other model it would be ignored by the simulation and the modal analyses alike, so it is
+/// refused, naming the key.
+fn ignored_mesh_keys(map: &SourceMap, raw: &RawSystem, v: MeshVariation) -> Result<(), SpecError> {
+    if v == MeshVariation::Constant {
+        return Ok(());
+    }
+    let Some(l) = raw.lumped.as_ref() else {
+        return Ok(());
+    };
+    let keys = [
+        ("sun_mesh_stiffness_n_per_m", l.sun_mesh_stiffness_n_per_m),
+        ("ring_mesh_stiffness_n_per_m", l.ring_mesh_stiffness_n_per_m),
+    ];
+    for (key, value) in keys {
+        if value.is_some() {
+            let name = serde_json::to_value(v)
+                .ok()
+                .and_then(|j| j.as_str().map(str::to_string))
+                .unwrap_or_default();
+            return Err(map.error(
+                format!("lumped.{key}"),
+                format!(
+                    "is ignored by mesh.time_varying = \"{name}\" (that model sets the mesh \
+                     stiffness of the simulation and of every modal analysis); remove it, or set \
+                     mesh.time_varying = \"constant\" to use it"
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl LumpedModel {

@@ -7,6 +7,7 @@ pub mod metrics;
 pub mod modes;
 pub mod record;
 pub mod resonance;
+pub mod resonance_forces;
 pub mod resonance_map;
 pub mod run;
 pub mod run_report;

@@ -1,6 +1,7 @@
 //! The natural-frequency report of `gearsweep modes` ([`ModesReport`], serialisable, with a
 //! fixed-width text form): the lumped model (rigid ring, Lin & Parker 1999) at Ω_c = 0 grouped by
-//! degeneracy, or the coupled modal analysis with the ring's elastic modes
+//! degeneracy, both at the mean of the mesh stiffness the simulation integrates, or the coupled
+//! modal analysis with the ring's elastic modes
 //! (`solve::coupled`, docs/RING.md §4), one row per mode.
 //!
 //! Owns: [`ModesReport::lumped`] (builds and solves the lumped model) and
@@ -11,10 +12,11 @@ use std::fmt;
 
 use serde::Serialize;
 
-use crate::model::lumped::LumpedModel;
 use crate::model::system::System;
 use crate::solve::coupled;
-use crate::solve::dynamics::Dynamics;
+use crate::solve::dynamics::{Dynamics, SolveError};
+use crate::solve::inputs::Caches;
+use crate::solve::mean_modes;
 use crate::solve::modal::{self, ModalError, ModeClass};
 
 /// Which ring model the report is of.
@@ -86,18 +88,22 @@ pub struct ModesReport {
     pub dof: usize,
     /// The modes.
     pub modes: ModeRows,
-    /// Mean sun–planet mesh stiffness k_sp (N/m), for the text heading.
+    /// Mean sun–planet mesh stiffness k̄_sp of the simulation's stiffness model (N/m), for the
+    /// text heading.
     #[serde(skip)]
     pub k_sp_n_per_m: f64,
-    /// Mean ring–planet mesh stiffness k_rp (N/m), for the text heading.
+    /// Mean ring–planet mesh stiffness k̄_rp of the simulation's stiffness model (N/m), for the
+    /// text heading.
     #[serde(skip)]
     pub k_rp_n_per_m: f64,
 }
 
 impl ModesReport {
-    /// The lumped model of `sys` (rigid ring) at Ω_c = 0, grouped by degeneracy.
-    pub fn lumped(sys: &System) -> Result<Self, ModalError> {
-        let model = LumpedModel::new(sys);
+    /// The lumped model of `sys` (rigid ring) at Ω_c = 0 with the mesh springs at the mean of
+    /// the stiffness the simulation integrates
+    /// ([`crate::solve::mean_modes::lumped_at_mean_stiffness`]), grouped by degeneracy.
+    pub fn lumped(sys: &System, caches: &Caches) -> Result<Self, SolveError> {
+        let model = mean_modes::lumped_at_mean_stiffness(sys, caches)?;
         let res = modal::analyse(&model, 0.0)?;
         let rows = res
             .groups
@@ -108,13 +114,16 @@ impl ModesReport {
                 multiplicity: g.multiplicity,
             })
             .collect();
-        Ok(Self::of(
+        let (k_sp, k_rp) = mean_modes::mean_mesh_stiffness(sys, caches)?;
+        let mut r = Self::of(
             sys,
             RingKind::Rigid,
             None,
             model.len(),
             ModeRows::Lumped(rows),
-        ))
+        );
+        (r.k_sp_n_per_m, r.k_rp_n_per_m) = (k_sp, k_rp);
+        Ok(r)
     }
 
     /// The coupled modal analysis of the assembled equations of motion `d` of `sys` (mean mesh
@@ -240,7 +249,7 @@ mod tests {
     #[test]
     fn lumped_report_of_lin_parker() {
         let sys = samples::lin_parker_1999(3);
-        let r = ModesReport::lumped(&sys).unwrap();
+        let r = ModesReport::lumped(&sys, &Caches::new()).unwrap();
         assert_eq!(r.dof, 18);
         let ModeRows::Lumped(rows) = &r.modes else {
             panic!("lumped rows")

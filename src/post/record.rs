@@ -78,12 +78,24 @@ const fn col(
     }
 }
 
-use ColumnType::{F64, I64, ListF64};
+use ColumnType::{Bool, F64, I64, ListF64};
 
 /// The metric columns of one run, in order. [`RunOutput::metrics`] holds one value per column.
 pub const METRIC_COLUMNS: &[ColumnDef] = &[
     col("sun_speed_rpm", F64, "rpm", "sun (input) speed"),
     col("sun_torque", F64, "N m", "sun (input) torque"),
+    col(
+        "tooth_load_n_per_mm",
+        F64,
+        "N/mm",
+        "nominal sun-planet tangential tooth load per face width F_t/b = T_s/(N r_s b)",
+    ),
+    col(
+        "load_in_stiffness_range",
+        Bool,
+        "",
+        "whether the tooth load lies in the range of the mesh-stiffness model (docs/MESH_STIFFNESS.md)",
+    ),
     col(
         "f_carrier",
         F64,

@@ -309,11 +309,14 @@ pub struct SystemMode {
     pub class: ModeClass,
 }
 
-/// The lumped system modes of `sys` at Ω_c = 0 (one per frequency group) as map inputs.
+/// The lumped system modes of `sys` at Ω_c = 0 (one per frequency group) as map inputs, at the
+/// mean of the mesh stiffness the simulation integrates
+/// ([`crate::solve::mean_modes::lumped_at_mean_stiffness`]).
 pub fn lumped_system_modes(
     sys: &crate::model::system::System,
-) -> Result<Vec<SystemMode>, crate::solve::modal::ModalError> {
-    let lumped = crate::model::lumped::LumpedModel::new(sys);
+    caches: &crate::solve::inputs::Caches,
+) -> Result<Vec<SystemMode>, crate::solve::dynamics::SolveError> {
+    let lumped = crate::solve::mean_modes::lumped_at_mean_stiffness(sys, caches)?;
     let modal = crate::solve::modal::analyse(&lumped, 0.0)?;
     Ok(modal
         .groups

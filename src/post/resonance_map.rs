@@ -16,7 +16,8 @@ use crate::model::raw::Phasing;
 use crate::model::ring::{self, RingMode, RingModel};
 use crate::model::system::System;
 use crate::post::resonance::{self, Convention, MapSet, Resonance, SystemMode};
-use crate::solve::modal::ModalError;
+use crate::solve::dynamics::SolveError;
+use crate::solve::inputs::Caches;
 use crate::source::SpecError;
 
 /// Why the map of a system cannot be built.
@@ -39,9 +40,9 @@ pub enum ResonanceMapError {
         /// What failed (cycle tables, assembly or eigenproblem), in words.
         message: String,
     },
-    /// The lumped modal analysis failed (engine).
+    /// The lumped modal analysis (or the mean stiffness it is built at) failed (engine).
     #[error(transparent)]
-    Lumped(#[from] ModalError),
+    Lumped(#[from] SolveError),
 }
 
 impl ResonanceMapError {
@@ -86,7 +87,7 @@ pub fn map_modes(
     } else {
         None
     };
-    let system = resonance::lumped_system_modes(sys)?;
+    let system = resonance::lumped_system_modes(sys, &Caches::new())?;
     Ok(MapModes {
         set: MapSet {
             sun_teeth: gears.sun.teeth,

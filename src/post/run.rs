@@ -302,6 +302,10 @@ fn metric_values(
         let v = match c.name {
             "sun_speed_rpm" => Value::F64(system.operating().sun_speed_rpm),
             "sun_torque" => Value::F64(system.operating().sun_torque),
+            "tooth_load_n_per_mm" => system
+                .tooth_load()
+                .map_or(Value::Null, |t| Value::F64(t.per_width_n_per_mm)),
+            "load_in_stiffness_range" => Value::Bool(system.tooth_load_warning().is_none()),
             "f_carrier" => Value::F64(kin.f_carrier),
             "f_mesh" => Value::F64(kin.f_mesh),
             "planet_count" => Value::I64(n as i64),

@@ -6,11 +6,40 @@
 //! in), and the modal damping rates σ_k = ζ_k ω_k = φ_kᵀ C φ_k / 2 of the mass-normalised
 //! shapes. The highest frequency sets the step size ([`crate::solve::integrate::plan`]); the
 //! shapes and rates are the modal basis of the start ([`crate::solve::start`]).
+//!
+//! Also owns [`mean_mesh_stiffness`] and [`lumped_at_mean_stiffness`]: the mean of the mesh
+//! stiffness the simulation integrates (PEM, ISO, table or constant) and the Lin & Parker
+//! model at it, so that every modal prediction (rigid-ring modes, the resonance map) and the
+//! simulation share one stiffness.
 
 use std::f64::consts::PI;
 
+use crate::model::lumped::LumpedModel;
+use crate::model::system::System;
 use crate::solve::dynamics::{Dynamics, SolveError};
+use crate::solve::inputs::{Caches, InputError, cycle_tables};
 use crate::solve::modal;
+
+/// The mean sun–planet and ring–planet mesh stiffnesses (k̄_sp, k̄_rp) (N/m) of `system`'s
+/// stiffness model: the means over one mesh cycle of the tables the simulation integrates
+/// ([`cycle_tables`]; PEM tables from `caches`).
+pub fn mean_mesh_stiffness(system: &System, caches: &Caches) -> Result<(f64, f64), InputError> {
+    let (s, r) = cycle_tables(system, caches)?;
+    Ok((s.mean(), r.mean()))
+}
+
+/// The Lin & Parker (1999) model of `system` (rigid ring) with its mesh springs at
+/// [`mean_mesh_stiffness`] (supports, bodies and planet angles as the simulation's).
+pub fn lumped_at_mean_stiffness(
+    system: &System,
+    caches: &Caches,
+) -> Result<LumpedModel, InputError> {
+    let (k_sp, k_rp) = mean_mesh_stiffness(system, caches)?;
+    let mut p = system.lumped().clone();
+    p.k_sp = k_sp;
+    p.k_rp = k_rp;
+    Ok(LumpedModel::from_params(&p, &system.planets().angles))
+}
 
 /// Modal data of a [`Dynamics`] at mean mesh stiffness.
 #[derive(Debug, Clone, PartialEq)]

@@ -9,6 +9,7 @@ pub mod inputs;
 pub mod integrate;
 pub mod mean_modes;
 pub mod modal;
+pub mod modal_forces;
 pub mod run;
 pub mod start;
 

@@ -2,4 +2,5 @@
 //! top of the layer): kept here so that no module imports one above it, not even in tests.
 
 mod lumped;
+mod operating;
 mod ring;
