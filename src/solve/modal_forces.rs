@@ -143,9 +143,9 @@ pub fn modal_forces(
                 let pi: f64 = phi.iter().zip(vi).map(|(p, v)| p * v).sum();
                 p2 += pr * pr + pi * pi;
                 let w = 2.0 * modes.sigma[k] * 2.0 * PI * modes.natural_hz[k];
-                for i in 0..n {
-                    ur[i] += phi[i] * pr / w;
-                    ui[i] += phi[i] * pi / w;
+                for ((r, i), p) in ur.iter_mut().zip(ui.iter_mut()).zip(phi) {
+                    *r += p * pr / w;
+                    *i += p * pi / w;
                 }
             }
             let response_m = grads

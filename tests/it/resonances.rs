@@ -217,3 +217,167 @@ fn no_ring_modes_is_an_input_error() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no ring modes"));
 }
+
+/// Local maxima of `y` (interior points, ≥ both neighbours) above `share` of its maximum.
+fn peaks(y: &[f64], share: f64) -> Vec<usize> {
+    let max = y.iter().copied().fold(0.0, f64::max);
+    (1..y.len() - 1)
+        .filter(|&i| y[i] >= y[i - 1] && y[i] >= y[i + 1] && y[i] >= share * max)
+        .collect()
+}
+
+/// N = 3, flexible ring, the rated torque 25 048 N·m at every speed: a scan 700–1400 rpm in
+/// 10 rpm steps of the simulation and the modal-force map of the same system agree. Every peak
+/// of the rim fluctuation and of the mean RMS relative accelerations above 20 % of its curve's
+/// maximum is matched by a significant prediction (≥ 10 % of the largest predicted response),
+/// and every significant prediction in the band is a peak of one of the curves, within 1 % of
+/// its speed or 2 speed steps (the scan's resolution plus one step for where the sampled peak
+/// falls). This is where the label-based map missed the 780 and 1310 rpm rim peaks.
+#[test]
+fn modal_force_map_predicts_the_simulated_peaks_n3_flexible() {
+    use gearsweep::post::record::OutputOptions;
+    use gearsweep::post::resonance_forces::ForcedMap;
+    use gearsweep::solve::run::Caches;
+    let flex = ("ring.model", "\"modal\"");
+    let caches = Caches::new();
+    let map = ForcedMap::new(&paper_system(&[flex]), 2, &caches).unwrap();
+    let speeds: Vec<f64> = (70..=140).map(|i| 10.0 * f64::from(i)).collect();
+    let keys = [
+        "rim_fluct_p2p",
+        "rms_rel_acc_sun_mean",
+        "rms_rel_acc_ring_mean",
+    ];
+    let mut curves = vec![Vec::new(); keys.len()];
+    for &n in &speeds {
+        let rpm = format!("{n:.1}");
+        let sys = paper_system(&[flex, ("operating.sun_speed_rpm", &rpm)]);
+        let out = gearsweep::post::run::simulate(&sys, &OutputOptions::default(), &caches).unwrap();
+        for (c, k) in curves.iter_mut().zip(keys) {
+            c.push(out.f64(k));
+        }
+    }
+    let near = |a: f64, b: f64| (a - b).abs() <= (0.01 * b).max(20.0);
+    let found: Vec<f64> = curves
+        .iter()
+        .flat_map(|c| peaks(c, 0.2))
+        .map(|i| speeds[i])
+        .collect();
+    for (c, k) in curves.iter().zip(keys) {
+        for i in peaks(c, 0.2) {
+            assert!(
+                map.significant().any(|r| near(r.sun_speed_rpm, speeds[i])),
+                "{k}: simulated peak at {} rpm has no significant prediction",
+                speeds[i]
+            );
+        }
+    }
+    let band = |r: &&gearsweep::post::resonance_forces::ForcedRow| {
+        (speeds[1]..=speeds[speeds.len() - 2]).contains(&r.sun_speed_rpm)
+    };
+    let predicted: Vec<f64> = map
+        .significant()
+        .filter(band)
+        .map(|r| r.sun_speed_rpm)
+        .collect();
+    assert!(!predicted.is_empty());
+    for p in predicted {
+        assert!(
+            found.iter().any(|&s| near(p, s)),
+            "predicted {p:.1} rpm, simulated peaks at {found:?}"
+        );
+    }
+}
+
+/// N = 4 with equal spacing forced (the paper's case), tooth-count phasing: (l z_s) mod 4 = 0
+/// drives only rotational modes through the sun meshes, but (l z_r) mod 4 = 2 for odd l drives
+/// the planet modes through the ring meshes; the modal-force map lists them as excitable
+/// (force ≥ 1 % of the largest). With the planets in phase the same modes get no force
+/// (≤ 1e-6 of the largest: the planets' contributions cancel to rounding).
+#[test]
+fn n4_planet_modes_from_the_ring_meshes_are_excitable() {
+    use gearsweep::post::resonance_forces::ForcedMap;
+    use gearsweep::solve::modal::ModeClass;
+    use gearsweep::solve::run::Caches;
+    let caches = Caches::new();
+    for ring in ["\"rigid\"", "\"modal\""] {
+        let base = [
+            ("planets.count", "4"),
+            ("planets.enforce_assembly", "false"),
+            ("ring.model", ring),
+        ];
+        let map = ForcedMap::new(&paper_system(&base), 1, &caches).unwrap();
+        let planet = |m: &ForcedMap| {
+            m.resonances
+                .iter()
+                .filter(|r| r.class == ModeClass::Planet)
+                .map(|r| r.force_share)
+                .fold(0.0, f64::max)
+        };
+        assert!(planet(&map) >= 0.01, "{ring}: {}", planet(&map));
+        let mut inphase = base.to_vec();
+        inphase.push(("planets.phasing", "\"in-phase\""));
+        let map = ForcedMap::new(&paper_system(&inphase), 1, &caches).unwrap();
+        assert!(planet(&map) <= 1e-6, "{ring} in phase: {}", planet(&map));
+    }
+}
+
+/// The rigid-ring modes (`modes`, the map's system rows) are those of the simulation's own
+/// equations: the lumped model at the mean of the PEM cycles equals the modes of the assembled
+/// rigid-ring dynamics (at 0 rpm, so no speed terms) to 1e-9 relative (two eigensolves of the
+/// same matrices assembled in two ways).
+#[test]
+fn rigid_modes_use_the_simulation_stiffness() {
+    use gearsweep::post::modes::{ModeRows, ModesReport};
+    use gearsweep::solve::run::Caches;
+    let sys = paper_system(&[("operating.sun_speed_rpm", "0.0")]);
+    let caches = Caches::new();
+    let r = ModesReport::lumped(&sys, &caches).unwrap();
+    let ModeRows::Lumped(groups) = &r.modes else {
+        panic!("lumped rows")
+    };
+    let d = gearsweep::solve::run::equations(&sys, &caches).unwrap();
+    let sim = gearsweep::solve::coupled::analyse(&d).unwrap();
+    let mut i = 0;
+    for g in groups {
+        for _ in 0..g.multiplicity {
+            let f = sim[i].frequency_hz;
+            if g.frequency_hz > 1.0 {
+                assert!(rel(f, g.frequency_hz) <= 1e-9, "{f} vs {}", g.frequency_hz);
+            }
+            i += 1;
+        }
+    }
+    let (ks, kr) = gearsweep::solve::mean_modes::mean_mesh_stiffness(&sys, &caches).unwrap();
+    assert!(rel(ks, sys.lumped().k_sp) > 0.01 && rel(kr, sys.lumped().k_rp) > 0.01);
+}
+
+/// A `[lumped]` mesh stiffness under a stiffness model that ignores it is refused, naming the
+/// key (exit 2 through the binary).
+#[test]
+fn ignored_lumped_mesh_stiffness_is_an_input_error() {
+    let p = system("paper-l-ring.toml");
+    let out = run(&[
+        "simulate",
+        p.to_str().unwrap(),
+        "--set",
+        "lumped.sun_mesh_stiffness_n_per_m=1e9",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("lumped.sun_mesh_stiffness_n_per_m"), "{err}");
+    assert!(err.contains("pem"), "{err}");
+    let ok = run(&[
+        "simulate",
+        p.to_str().unwrap(),
+        "--set",
+        "lumped.sun_mesh_stiffness_n_per_m=1e9",
+        "--set",
+        "mesh.time_varying=constant",
+    ]);
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+}
