@@ -298,6 +298,10 @@ fn metric_values(
     for c in METRIC_COLUMNS {
         let v = match c.name {
             "sun_torque_nm" => Value::F64(system.operating().sun_torque),
+            "tooth_load_n_per_mm" => system
+                .tooth_load()
+                .map_or(Value::Null, |t| Value::F64(t.per_width_n_per_mm)),
+            "load_in_stiffness_range" => Value::Bool(system.tooth_load_warning().is_none()),
             "f_carrier_hz" => Value::F64(kin.f_carrier),
             "f_mesh_hz" => Value::F64(kin.f_mesh),
             "rms_rel_acc_sun_m_s2" => Value::ListF64(sun.rms_rel_acc.clone()),

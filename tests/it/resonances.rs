@@ -217,3 +217,170 @@ fn no_ring_modes_is_an_input_error() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no ring modes"));
 }
+
+/// Local maxima of `y` (interior points, ≥ both neighbours) above `share` of its maximum.
+fn peaks(y: &[f64], share: f64) -> Vec<usize> {
+    let max = y.iter().copied().fold(0.0, f64::max);
+    (1..y.len() - 1)
+        .filter(|&i| y[i] >= y[i - 1] && y[i] >= y[i + 1] && y[i] >= share * max)
+        .collect()
+}
+
+/// N = 3, flexible ring, the rated torque 25 048 N·m at every speed: a scan 700–1400 rpm in
+/// 10 rpm steps of the simulation and the modal-force map of the same system agree on the rim
+/// fluctuation. Within the band, a prediction counts when its predicted response is ≥ 10 % of
+/// the band's largest; every rim peak above 40 % of the curve's maximum (the 780 and 1310 rpm
+/// peaks, carried by the loaded 3ND combinations mixed with the rotational modes) is matched by
+/// such a prediction, and every such prediction is a rim peak, within 1 % of its speed or 2
+/// speed steps (the scan's resolution plus one step for where the sampled peak falls). The
+/// smaller rim peaks (about 25 % at 1050 and 1170 rpm) and the broad maxima of the RMS
+/// accelerations come from the moving contact, which the map's t = 0 modes do not hold
+/// (docs/RING.md §2). The unloaded combination of the 3ND twins (all ring) is in the band with
+/// a force ≤ 1e-6 of the largest: the twins are not one label.
+#[test]
+fn modal_force_map_predicts_the_simulated_rim_peaks_n3_flexible() {
+    use gearsweep::post::record::OutputOptions;
+    use gearsweep::post::resonance_forces::ForcedMap;
+    use gearsweep::solve::run::Caches;
+    let flex = ("ring.model", "\"modal\"");
+    let caches = Caches::new();
+    let map = ForcedMap::new(&paper_system(&[flex]), 1, &caches).unwrap();
+    let speeds: Vec<f64> = (70..=140).map(|i| 10.0 * f64::from(i)).collect();
+    let (lo, hi) = (speeds[1], speeds[speeds.len() - 2]);
+    let band: Vec<_> = map
+        .resonances
+        .iter()
+        .filter(|r| (lo..=hi).contains(&r.sun_speed_rpm))
+        .collect();
+    assert!(
+        band.iter()
+            .any(|r| r.ring_share > 0.99 && r.force_share <= 1e-6)
+    );
+    let rmax = band.iter().map(|r| r.response_m).fold(0.0, f64::max);
+    let predicted: Vec<f64> = band
+        .iter()
+        .filter(|r| r.response_m >= 0.1 * rmax)
+        .map(|r| r.sun_speed_rpm)
+        .collect();
+    let rim: Vec<f64> = speeds
+        .iter()
+        .map(|&n| {
+            let rpm = format!("{n:.1}");
+            let sys = paper_system(&[flex, ("operating.sun_speed_rpm", &rpm)]);
+            let out = gearsweep::post::run::simulate(&sys, &OutputOptions::default(), &caches);
+            out.unwrap().f64("rim_fluct_p2p")
+        })
+        .collect();
+    let near = |a: f64, b: f64| (a - b).abs() <= (0.01 * b).max(20.0);
+    let found: Vec<f64> = peaks(&rim, 0.1).into_iter().map(|i| speeds[i]).collect();
+    let big = peaks(&rim, 0.4);
+    assert!(big.len() >= 2, "{found:?}");
+    for i in big {
+        assert!(
+            predicted.iter().any(|&p| near(p, speeds[i])),
+            "rim peak at {} rpm, predictions {predicted:?}",
+            speeds[i]
+        );
+    }
+    assert!(!predicted.is_empty());
+    for p in predicted {
+        assert!(
+            found.iter().any(|&s| near(p, s)),
+            "predicted {p:.1} rpm, rim peaks at {found:?}"
+        );
+    }
+}
+
+/// N = 4 with equal spacing forced (the paper's case), tooth-count phasing: (l z_s) mod 4 = 0
+/// drives only rotational modes through the sun meshes, but (l z_r) mod 4 = 2 for odd l drives
+/// the planet modes through the ring meshes; the modal-force map lists them as excitable
+/// (force ≥ 1 % of the largest). With the planets in phase the same modes get no force
+/// (≤ 1e-6 of the largest: the planets' contributions cancel to rounding).
+#[test]
+fn n4_planet_modes_from_the_ring_meshes_are_excitable() {
+    use gearsweep::post::resonance_forces::ForcedMap;
+    use gearsweep::solve::modal::ModeClass;
+    use gearsweep::solve::run::Caches;
+    let caches = Caches::new();
+    for ring in ["\"rigid\"", "\"modal\""] {
+        let base = [
+            ("planets.count", "4"),
+            ("planets.enforce_assembly", "false"),
+            ("ring.model", ring),
+        ];
+        let map = ForcedMap::new(&paper_system(&base), 1, &caches).unwrap();
+        let planet = |m: &ForcedMap| {
+            m.resonances
+                .iter()
+                .filter(|r| r.class == ModeClass::Planet)
+                .map(|r| r.force_share)
+                .fold(0.0, f64::max)
+        };
+        assert!(planet(&map) >= 0.01, "{ring}: {}", planet(&map));
+        let mut inphase = base.to_vec();
+        inphase.push(("planets.phasing", "\"in-phase\""));
+        let map = ForcedMap::new(&paper_system(&inphase), 1, &caches).unwrap();
+        assert!(planet(&map) <= 1e-6, "{ring} in phase: {}", planet(&map));
+    }
+}
+
+/// The rigid-ring modes (`modes`, the map's system rows) are those of the simulation's own
+/// equations: the lumped model at the mean of the PEM cycles equals the modes of the assembled
+/// rigid-ring dynamics (at 0 rpm, so no speed terms) to 1e-9 relative (two eigensolves of the
+/// same matrices assembled in two ways).
+#[test]
+fn rigid_modes_use_the_simulation_stiffness() {
+    use gearsweep::post::modes::{ModeRows, ModesReport};
+    use gearsweep::solve::run::Caches;
+    let sys = paper_system(&[("operating.sun_speed_rpm", "0.0")]);
+    let caches = Caches::new();
+    let r = ModesReport::lumped(&sys, &caches).unwrap();
+    let ModeRows::Lumped(groups) = &r.modes else {
+        panic!("lumped rows")
+    };
+    let d = gearsweep::solve::run::equations(&sys, &caches).unwrap();
+    let sim = gearsweep::solve::coupled::analyse(&d).unwrap();
+    let mut i = 0;
+    for g in groups {
+        for _ in 0..g.multiplicity {
+            let f = sim[i].frequency_hz;
+            if g.frequency_hz > 1.0 {
+                assert!(rel(f, g.frequency_hz) <= 1e-9, "{f} vs {}", g.frequency_hz);
+            }
+            i += 1;
+        }
+    }
+    let (ks, kr) = gearsweep::solve::mean_modes::mean_mesh_stiffness(&sys, &caches).unwrap();
+    assert!(rel(ks, sys.lumped().k_sp) > 0.01 && rel(kr, sys.lumped().k_rp) > 0.01);
+}
+
+/// A `[lumped]` mesh stiffness under a stiffness model that ignores it is refused, naming the
+/// key (exit 2 through the binary).
+#[test]
+fn ignored_lumped_mesh_stiffness_is_an_input_error() {
+    let p = system("paper-l-ring.toml");
+    let out = run(&[
+        "simulate",
+        p.to_str().unwrap(),
+        "--set",
+        "lumped.sun_mesh_stiffness_n_per_m=1e9",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("lumped.sun_mesh_stiffness_n_per_m"), "{err}");
+    assert!(err.contains("pem"), "{err}");
+    let ok = run(&[
+        "simulate",
+        p.to_str().unwrap(),
+        "--set",
+        "lumped.sun_mesh_stiffness_n_per_m=1e9",
+        "--set",
+        "mesh.time_varying=constant",
+    ]);
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+}
