@@ -5,6 +5,7 @@ pub mod checks;
 pub mod info;
 pub mod metrics;
 pub mod modes;
+pub mod orbit;
 pub mod record;
 pub mod resonance;
 pub mod resonance_map;

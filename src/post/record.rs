@@ -78,7 +78,7 @@ const fn col(
     }
 }
 
-use ColumnType::{F64, I64, ListF64};
+use ColumnType::{F64, I64, ListF64, Str};
 
 /// The metric columns of one run, in order. [`RunOutput::metrics`] holds one value per column.
 pub const METRIC_COLUMNS: &[ColumnDef] = &[
@@ -211,6 +211,24 @@ pub const METRIC_COLUMNS: &[ColumnDef] = &[
         F64,
         "1",
         "fraction of the steady window any ring-planet mesh is out of contact",
+    ),
+    col(
+        "orbit",
+        Str,
+        "",
+        "kind of steady state from the mesh deflections once per mesh cycle: periodic, quasi-periodic, chaotic or unresolved (docs/SOLVER.md)",
+    ),
+    col(
+        "orbit_period",
+        I64,
+        "mesh cycles",
+        "period of a periodic steady state in mesh cycles (1 = mesh-periodic, k > 1 = subharmonic; 0 when not periodic)",
+    ),
+    col(
+        "chaos_k",
+        F64,
+        "1",
+        "0-1 test for chaos statistic K of an aperiodic steady state (near 1 chaotic, near 0 regular; NaN when periodic)",
     ),
     col(
         "rim_disp_rms",

@@ -11,6 +11,7 @@ use realfft::RealFftPlanner;
 use crate::model::lumped::MeshKind;
 use crate::model::system::{Kinematics, System};
 use crate::post::metrics::{self, TypeStats};
+use crate::post::orbit::{self, OrbitOptions};
 use crate::post::record::{Channel, METRIC_COLUMNS, OutputOptions, RunOutput, Value};
 use crate::post::spectrum::amplitude_spectrum;
 use crate::solve::dynamics::SolveError;
@@ -298,6 +299,7 @@ fn metric_values(
     wall: f64,
 ) -> Vec<Value> {
     let mut out = Vec::with_capacity(METRIC_COLUMNS.len());
+    let orbit = orbit::of_response(resp, plan.steps_per_mesh, &OrbitOptions::default());
     for c in METRIC_COLUMNS {
         let v = match c.name {
             "sun_speed_rpm" => Value::F64(system.operating().sun_speed_rpm),
@@ -325,6 +327,9 @@ fn metric_values(
             "ring_force_max" => Value::ListF64(ring.force_max.clone()),
             "contact_loss_sun" => Value::F64(sun.contact_loss),
             "contact_loss_ring" => Value::F64(ring.contact_loss),
+            "orbit" => Value::Str(orbit.kind.as_str().to_string()),
+            "orbit_period" => Value::I64(i64::from(orbit.period)),
+            "chaos_k" => Value::F64(orbit.chaos_k),
             "rim_disp_rms" => rim.map_or(Value::Null, |r| Value::F64(r.rms)),
             "rim_disp_p2p" => rim.map_or(Value::Null, |r| Value::F64(r.p2p)),
             "rim_fluct_p2p" => rim.map_or(Value::Null, |r| Value::F64(r.fluct_p2p)),
