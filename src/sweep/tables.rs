@@ -130,7 +130,7 @@ pub fn runs_status() -> Vec<DocColumn> {
         doc(
             "warnings",
             "string",
-            "",
+            NO_UNIT,
             "plausibility warnings of the run's system, `; `-separated (empty when none): valid values far outside what the model was built for (docs/SWEEPS.md)",
             "finished_at",
             TIMESTAMP,
@@ -350,6 +350,8 @@ mod tests {
                 "s" => "_s",
                 "m/s^2" => "_m_s2",
                 "rpm" => "_rpm",
+                "N/mm" => "_n_per_mm",
+                "mesh cycles" => "_cycles",
                 other => panic!("unit `{other}` has no suffix rule"),
             })
         };
