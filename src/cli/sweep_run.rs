@@ -287,7 +287,7 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
         | StoreError::NotADataset(_)) => Failure::Input(e.to_string()),
         e => Failure::Engine(e.into()),
     };
-    store::open_dataset(&layout, &plan, a.resume).map_err(store_failure)?;
+    store::open_dataset(&layout, &plan, shard.count, a.resume).map_err(store_failure)?;
     let plan = store::replan_frozen(&layout, &plan).map_err(store_failure)?;
     let label = format!("{} shard {}/{}", plan.name(), shard.index, shard.count);
     let reporter = Reporter::new(&label, a.quiet);

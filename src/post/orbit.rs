@@ -111,7 +111,9 @@ pub struct Orbit {
 /// Never for well-formed input; `samples.len()` not a multiple of `channels` or `scale` of the
 /// wrong length are caller errors caught by a debug assertion and treated as the shorter length.
 pub fn classify(samples: &[f64], channels: usize, scale: &[f64], opts: &OrbitOptions) -> Orbit {
-    debug_assert!(channels > 0 && samples.len().is_multiple_of(channels) && scale.len() == channels);
+    debug_assert!(
+        channels > 0 && samples.len().is_multiple_of(channels) && scale.len() == channels
+    );
     let n = samples.len() / channels.max(1);
     let err = |k: usize| repeat_error(samples, channels, scale, k);
     let max_k = opts.max_period.min(n / 2);

@@ -132,6 +132,9 @@ pub fn runs_status() -> Vec<DocColumn> {
             "string",
             NO_UNIT,
             "plausibility warnings of the run's system, `; `-separated (empty when none): valid values far outside what the model was built for (docs/SWEEPS.md)",
+            false,
+        ),
+        doc(
             "finished_at",
             TIMESTAMP,
             "us",

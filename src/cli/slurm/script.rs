@@ -69,16 +69,27 @@ pub(crate) fn shell_word(s: &str) -> String {
 pub(crate) fn directive_value(flag: &str, s: &str) -> Result<String, ScriptError> {
     one_line(flag, s)?;
     if s.contains('\\') {
-        return Err(form(flag, s, "holds a backslash, which sbatch drops from an #SBATCH line"));
+        return Err(form(
+            flag,
+            s,
+            "holds a backslash, which sbatch drops from an #SBATCH line",
+        ));
     }
-    if !s.chars().any(|c| c.is_whitespace() || matches!(c, '"' | '\'' | '#')) {
+    if !s
+        .chars()
+        .any(|c| c.is_whitespace() || matches!(c, '"' | '\'' | '#'))
+    {
         Ok(s.to_string())
     } else if !s.contains('"') {
         Ok(format!("\"{s}\""))
     } else if !s.contains('\'') {
         Ok(format!("'{s}'"))
     } else {
-        Err(form(flag, s, "holds both quote characters, which an #SBATCH line cannot carry"))
+        Err(form(
+            flag,
+            s,
+            "holds both quote characters, which an #SBATCH line cannot carry",
+        ))
     }
 }
 

@@ -369,7 +369,10 @@ fn pass_through_options_are_one_directive_each() {
     );
     assert_eq!(b.run(&s).0, 0);
     assert_eq!(directive_value("--sbatch", "a b").unwrap(), "\"a b\"");
-    assert_eq!(directive_value("--sbatch", "say \"hi\"").unwrap(), "'say \"hi\"'");
+    assert_eq!(
+        directive_value("--sbatch", "say \"hi\"").unwrap(),
+        "'say \"hi\"'"
+    );
     assert_eq!(directive_value("--sbatch", "plain").unwrap(), "plain");
     // Values an #SBATCH line cannot carry are refused, not mangled.
     assert!(directive_value("--sbatch", "a\\b").is_err());

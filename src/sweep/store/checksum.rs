@@ -115,7 +115,10 @@ pub fn read_records(layout: &Layout) -> Result<HashMap<String, Vec<RecordFile>>,
     for e in rd {
         let e = e.map_err(io_err(&dir))?;
         let n = e.file_name().to_string_lossy().to_string();
-        let Some(part) = n.split_once(".parquet.").map(|(p, _)| format!("{p}.parquet")) else {
+        let Some(part) = n
+            .split_once(".parquet.")
+            .map(|(p, _)| format!("{p}.parquet"))
+        else {
             continue;
         };
         let record = fs::read_to_string(e.path())
@@ -162,7 +165,10 @@ mod tests {
         rec.tables.insert("runs".into(), PartSum::of(b"abc"));
         let n = record_name(&rec);
         assert!(n.starts_with(&rec.part), "{n}");
-        assert!(n.contains(&blake3::hash(b"abc").to_hex().to_string()), "{n}");
+        assert!(
+            n.contains(&blake3::hash(b"abc").to_hex().to_string()),
+            "{n}"
+        );
         assert_eq!(rec.get(TableKind::Runs).unwrap().bytes, 3);
         assert!(rec.get(TableKind::Spectra).is_none());
     }

@@ -231,7 +231,7 @@ fn check_manifest(layout: &Layout, plan: &Plan, shard_count: u64) -> Result<(), 
 /// frozen spec once renamed in, its frozen inputs); `.logs` and `.slurm` are written by `gearsweep slurm` before
 /// the first task runs.
 fn check_new_folder(layout: &Layout) -> Result<(), StoreError> {
-    const OURS: [&str; 11] = [
+    const OURS: [&str; 12] = [
         "runs",
         "spectra",
         "timeseries",

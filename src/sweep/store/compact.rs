@@ -10,12 +10,14 @@ use std::fs;
 use arrow::array::{Array, Int64Array, RecordBatch, UInt32Array};
 use arrow::compute::{concat_batches, take_record_batch};
 
-use super::checksum::{BatchRecord, PartSum, RecordFile, read_records, remove_records, write_record};
+use super::checksum::{
+    BatchRecord, PartSum, RecordFile, read_records, remove_records, write_record,
+};
 use super::commit::fsync_dir;
 use super::scan::{list_parts, remove_part};
 use super::{
-    Layout, PartInfo, ScanOptions, Schemas, StoreError, Verify, commit_file, io_err,
-    parquet_bytes, parse_part_name, part_name, read_part, scan_with,
+    Layout, PartInfo, ScanOptions, Schemas, StoreError, Verify, commit_file, io_err, parquet_bytes,
+    parse_part_name, part_name, read_part, scan_with,
 };
 use crate::sweep::tables::TableKind;
 
@@ -70,11 +72,22 @@ pub fn compact(
     };
     let records = read_records(layout)?;
     let taken: HashSet<String> = sc.parts.iter().map(|p| p.name.clone()).collect();
-    for g in groups(&sc.parts, target_rows).iter().filter(|g| g.len() > 1) {
+    for g in groups(&sc.parts, target_rows)
+        .iter()
+        .filter(|g| g.len() > 1)
+    {
         let names: Vec<String> = g.iter().map(|p| p.name.clone()).collect();
         let (shard, batch, _, _) = parse_part_name(&names[0]).expect("parses");
-        let first = names.iter().filter_map(|n| parse_part_name(n)).map(|x| x.2).min();
-        let last = names.iter().filter_map(|n| parse_part_name(n)).map(|x| x.3).max();
+        let first = names
+            .iter()
+            .filter_map(|n| parse_part_name(n))
+            .map(|x| x.2)
+            .min();
+        let last = names
+            .iter()
+            .filter_map(|n| parse_part_name(n))
+            .map(|x| x.3)
+            .max();
         let merged = part_name(shard, batch, first.unwrap_or(0), last.unwrap_or(0));
         if taken.contains(&merged) {
             // Writing it would replace a live part before its rows are merged elsewhere.
@@ -149,7 +162,9 @@ fn merge_group(
                 path: merged.to_string(),
                 source,
             })?;
-        record.tables.insert(kind.as_str().into(), PartSum::of(&bytes));
+        record
+            .tables
+            .insert(kind.as_str().into(), PartSum::of(&bytes));
         if kind == TableKind::Runs {
             write_record(layout, &record)?;
         }

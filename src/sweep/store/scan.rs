@@ -175,7 +175,10 @@ fn read_runs_part(path: &Path, spec_hash: &str) -> Result<PartRows, Damage> {
         .map_err(|e| e.to_string())
         .and_then(|f| ParquetRecordBatchReaderBuilder::try_new(f).map_err(|e| e.to_string()))
         .map_err(bad)?;
-    let h = kv(meta.metadata().file_metadata().key_value_metadata(), "gearsweep.spec_hash");
+    let h = kv(
+        meta.metadata().file_metadata().key_value_metadata(),
+        "gearsweep.spec_hash",
+    );
     if h.as_deref() != Some(spec_hash) {
         return Err(damage(TableKind::Runs, &name, Problem::WrongSweep));
     }
@@ -486,7 +489,11 @@ impl Ctx<'_> {
                     .and_then(|r| r.get(TableKind::Runs))
                     .is_some_and(|s| s.bytes == actual.bytes)
             });
-            let p = if sized { Problem::Checksum } else { Problem::Length };
+            let p = if sized {
+                Problem::Checksum
+            } else {
+                Problem::Length
+            };
             damage(TableKind::Runs, name, p)
         }))
     }
