@@ -71,13 +71,19 @@ fn ran_shards(layout: &Layout) -> Option<u64> {
 pub(crate) fn run(a: &StatusArgs) -> Result<(), Failure> {
     let layout = Layout::new(&a.dir);
     let m = Manifest::read(&layout).map_err(|e| Failure::Input(e.to_string()))?;
-    let n = a
-        .shards
-        .or_else(|| ran_shards(&layout))
-        .or(m.shards)
-        .unwrap_or(1);
-    crate::sweep::plan::check_shard_count(n, m.total)
-        .map_err(|rule| Failure::Input(format!("--shards {n}: {rule}")))?;
+    let n = match a.shards {
+        Some(n) => {
+            crate::sweep::plan::check_shard_count(n, m.total)
+                .map_err(|rule| Failure::Input(format!("--shards {n}: {rule}")))?;
+            n
+        }
+        // The split of the last run, or of the sweep file; one too fine to list per shard
+        // (`run --shard I/N` takes any N) is shown as one shard.
+        None => ran_shards(&layout)
+            .or(m.shards)
+            .filter(|&n| crate::sweep::plan::check_shard_count(n, m.total).is_ok())
+            .unwrap_or(1),
+    };
     let o = ScanOptions {
         repair: false,
         verify: if a.verify { Verify::Full } else { Verify::Size },

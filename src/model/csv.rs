@@ -67,6 +67,15 @@ pub fn err(file: &str, line: Option<usize>, key: &str, rule: impl Into<String>) 
     }
 }
 
+/// Whether a header field reads as a column name: 1 to 64 of `a-z`, `0-9`, `_`, starting with
+/// a letter (every column of the tabular inputs has this form).
+fn looks_like_column(s: &str) -> bool {
+    (1..=64).contains(&s.len())
+        && s.starts_with(|c: char| c.is_ascii_lowercase())
+        && s.chars()
+            .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+}
+
 /// Map each of `columns` (name, required) to its position in the `header` fields at
 /// `header_line`. Unknown or repeated names and missing required columns are errors.
 pub fn header_index(
@@ -83,13 +92,19 @@ pub fn header_index(
             }
             Some(c) => index[c] = Some(pos),
             None => {
-                // The field is not quoted: the file may not be a table at all (a path
-                // mistyped onto another file), and its first line is not ours to print.
+                // A field that looks like a column name (a typo) is the key; anything else is
+                // not quoted: the file may not be a table at all (a path mistyped onto another
+                // file), and its first line is not ours to print.
+                let key = if looks_like_column(name) {
+                    name
+                } else {
+                    "header"
+                };
                 let known: Vec<&str> = columns.iter().map(|c| c.0).collect();
                 return Err(err(
                     file,
                     Some(header_line),
-                    "header",
+                    key,
                     format!(
                         "field {} of the header is not a known column (known: {})",
                         pos + 1,

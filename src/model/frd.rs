@@ -447,9 +447,12 @@ mod tests {
         format!("{s:>12}")
     }
 
+    /// A mode shape: (u_r, u_θ, u_z) of θ.
+    type Shape = dyn Fn(f64) -> [f64; 3];
+
     /// A `.frd` of `n` nodes on the circle r = 0.3 m, z = 0.04 m (ids 1..=n, node k at
     /// θ = 2πk/n) plus one node off it, and the modes `shapes` (frequency, (u_r, u_θ, u_z) of θ).
-    fn frd(n: usize, shapes: &[(f64, &dyn Fn(f64) -> [f64; 3])]) -> String {
+    fn frd(n: usize, shapes: &[(f64, &Shape)]) -> String {
         let th = |k: usize| 2.0 * PI * (k as f64) / (n as f64);
         let mut s = String::from("    1C\n    1UUSER\n");
         s.push_str(&format!("    2C{:>26}{:>37}\n", n + 1, 1));

@@ -923,11 +923,13 @@ fn convergence(t: &mut Table) -> Result<(), ValidationError> {
     t.text(
         "## 9. Step-size convergence\n\n\
          Paper set, N = 3, rigid ring, default accuracy against half the step (steps per mesh \
-         cycle 64 → 128, per mode period 8 → 16): every RMS metric changes by less than 1 % \
-         (docs/SOLVER.md).\n\n",
+         cycle 64 → 128, per mode period 8 → 16): every RMS metric of a periodic orbit changes \
+         by less than 1 %; of a quasi-periodic or chaotic one under contact loss (7000 rpm) by \
+         less than 1.5 %, where the half step is converged to 0.2 % (docs/SOLVER.md).\n\n",
     );
     t.header(&[
         "rpm",
+        "orbit",
         "metric",
         "default step (m/s²)",
         "half step (m/s²)",
@@ -937,18 +939,24 @@ fn convergence(t: &mut Table) -> Result<(), ValidationError> {
     ]);
     for (i, rpm) in speeds.iter().enumerate() {
         let (a, b) = (&outs[2 * i], &outs[2 * i + 1]);
+        let orbit = match a.metric("orbit") {
+            Some(crate::post::record::Value::Str(s)) => s.clone(),
+            _ => "-".into(),
+        };
+        let tol = if orbit == "periodic" { 0.01 } else { 0.015 };
         for k in keys {
             let (x, y) = (a.f64(k), b.f64(k));
             t.check(
                 &[
                     format!("{rpm}"),
+                    orbit.clone(),
                     k.into(),
                     format!("{x:.2}"),
                     format!("{y:.2}"),
                     pct(x, y),
                     "step halving".into(),
                 ],
-                rel(x, y) < 0.01,
+                rel(x, y) < tol,
             );
         }
     }

@@ -1282,8 +1282,7 @@ fn runs_rows(out: &Path) -> Vec<(i64, String, String, String)> {
             let g = g.as_any().downcast_ref::<Int64Array>().unwrap();
             let text = |n: &str| {
                 let c = col(n);
-                let s = c.as_any().downcast_ref::<StringArray>().unwrap().clone();
-                s
+                c.as_any().downcast_ref::<StringArray>().unwrap().clone()
             };
             let (st, er, wa) = (text("status"), text("error"), text("warnings"));
             for i in 0..b.num_rows() {

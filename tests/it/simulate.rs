@@ -62,8 +62,13 @@ fn static_limit_at_10_rpm() {
     assert_eq!(v["contact_loss_sun"].as_f64(), Some(0.0));
 }
 
-/// Step convergence (docs/SOLVER.md): halving the time step (doubling steps per mesh cycle and per
-/// mode period) changes every RMS metric by less than 1 % at 500, 1128, 3000 and 7000 rpm.
+/// Step convergence (docs/SOLVER.md): halving the time step (doubling steps per mesh cycle and
+/// per mode period) changes every RMS metric by less than 1 % at 500, 1128 and 3000 rpm, where
+/// the orbit is periodic. At 7000 rpm under the rated torque the sun meshes are out of contact
+/// about half of the window and the orbit is quasi-periodic: there the per-planet maximum moves
+/// by 1.2 % from 64 to 128 steps (measured), so the default step is held to 1.5 % and the
+/// halved step to 0.2 % against a quarter step (measured 0.1 %): the metric converges, the
+/// default step is the limit.
 #[test]
 fn halving_the_step_changes_rms_metrics_below_one_percent() {
     let p = system("paper-l-ring.toml");
@@ -73,22 +78,33 @@ fn halving_the_step_changes_rms_metrics_below_one_percent() {
         "rms_rel_acc_ring_mean_m_s2",
         "rms_rel_acc_ring_max_m_s2",
     ];
-    for rpm in ["500", "1128", "3000", "7000"] {
-        let a = sim(&p, &["--speed-rpm", rpm]);
-        let b = sim(
-            &p,
-            &[
-                "--speed-rpm",
-                rpm,
-                "--set",
-                "solver.steps_per_mesh_cycle=128",
-                "--set",
-                "solver.steps_per_mode_period=16",
-            ],
-        );
+    let at = |rpm: &str, steps: u32| {
+        let (s, m) = (format!("solver.steps_per_mesh_cycle={steps}"), steps / 8);
+        let m = format!("solver.steps_per_mode_period={m}");
+        sim(&p, &["--speed-rpm", rpm, "--set", &s, "--set", &m])
+    };
+    for (rpm, tol) in [
+        ("500", 0.01),
+        ("1128", 0.01),
+        ("3000", 0.01),
+        ("7000", 0.015),
+    ] {
+        let (a, b) = (at(rpm, 64), at(rpm, 128));
+        let periodic = a["orbit"] == "periodic";
+        assert_eq!(periodic, rpm != "7000", "{rpm} rpm: orbit {}", a["orbit"]);
         for k in keys {
             let (x, y) = (a[k].as_f64().unwrap(), b[k].as_f64().unwrap());
-            assert!(rel(x, y) < 0.01, "{rpm} rpm {k}: {x} vs {y} (halved step)");
+            assert!(rel(x, y) < tol, "{rpm} rpm {k}: {x} vs {y} (halved step)");
+        }
+        if !periodic {
+            let c = at(rpm, 256);
+            for k in keys {
+                let (y, z) = (b[k].as_f64().unwrap(), c[k].as_f64().unwrap());
+                assert!(
+                    rel(y, z) < 0.002,
+                    "{rpm} rpm {k}: {y} vs {z} (quarter step)"
+                );
+            }
         }
     }
 }

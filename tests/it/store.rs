@@ -95,7 +95,8 @@ fn glob_rows(dir: &Path, table: &str) -> BTreeMap<Key, String> {
                 );
                 let mut row = String::new();
                 for (f, c) in b.schema().fields().iter().zip(b.columns()) {
-                    if f.name() != "shard" && f.name() != "wall_time" {
+                    // The execution columns depend on when and where a run was computed.
+                    if !gearsweep::sweep::tables::EXECUTION_COLUMNS.contains(&f.name().as_str()) {
                         row.push_str(&format!("{}={:?};", f.name(), c.slice(i, 1)));
                     }
                 }

@@ -33,8 +33,17 @@ fn read_by_plan(sweep: &Path) -> Result<Vec<(PathBuf, String)>, Failure> {
         Ok(t)
     };
     let dir = sweep.parent().unwrap_or(Path::new("."));
-    Plan::from_text(&sweep.display().to_string(), &text, dir, true, &record)?;
-    Ok(seen.into_inner())
+    let plan = Plan::from_text(&sweep.display().to_string(), &text, dir, true, &record)?;
+    // The files the runs read and the dataset freezes, also those planning did not need
+    // (a modes table of a ring that only an axis switches to modal).
+    let mut seen = seen.into_inner();
+    for p in crate::sweep::store::input_sources(&plan) {
+        if !seen.iter().any(|(q, _)| *q == p) {
+            let t = read_fs(&p).map_err(|e| Failure::Input(format!("{}: {e}", p.display())))?;
+            seen.push((p, t));
+        }
+    }
+    Ok(seen)
 }
 
 impl InputFiles {

@@ -263,7 +263,9 @@ fn hostile_paths_arrive_as_one_argument_each() {
             s.out.replace('%', "%%")
         );
         assert!(
-            directives(&s).iter().any(|a| a == &[want.clone()]),
+            directives(&s)
+                .iter()
+                .any(|a| a == std::slice::from_ref(&want)),
             "{want}"
         );
     }

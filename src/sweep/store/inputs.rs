@@ -128,6 +128,15 @@ fn sources(plan: &Plan) -> Option<(Vec<(PathBuf, PathBuf)>, usize)> {
     Some((out, depth))
 }
 
+/// The files a dataset of `plan` freezes ([`freeze_inputs`]): the base system file and every
+/// file its systems name at [`FILE_KEYS`], as paths to read them at (empty when the base
+/// system is named by an absolute path, which is not frozen).
+pub fn input_sources(plan: &Plan) -> Vec<PathBuf> {
+    sources(plan)
+        .map(|(files, _)| files.into_iter().map(|(_, src)| src).collect())
+        .unwrap_or_default()
+}
+
 /// Create the folders `raw` (relative to `base`, unnormalised) passes through, so that the
 /// operating system resolves its `..` components as [`normalise`] does.
 fn create_dirs_along(base: &Path, raw: &Path) -> Result<(), StoreError> {

@@ -39,7 +39,8 @@ pub use commit::{
 pub use compact::{CompactReport, compact};
 pub use encode::{EncodeError, Schemas, encode_channels, encode_runs, parquet_bytes};
 pub use inputs::{
-    FILE_KEYS, FrozenIndex, INPUTS_DIR, freeze_inputs, frozen_sweep_dir, replan_frozen,
+    FILE_KEYS, FrozenIndex, INPUTS_DIR, freeze_inputs, frozen_sweep_dir, input_sources,
+    replan_frozen,
 };
 pub use scan::{
     Bits, Damage, ORPHAN_AGE, PartInfo, Problem, ScanOptions, ScanResult, Verify, read_part, scan,
