@@ -2,7 +2,7 @@
 bit-flipped part of each table, stray files, parts holding the same runs, layouts that would
 duplicate runs, disk full), damage a copy of a complete dataset, apply the documented recovery,
 then check that pyarrow, pandas, polars and DuckDB each read every planned run exactly once,
-with the values of an uninterrupted `--threads 1` run (shard and wall_time aside).
+with the values of an uninterrupted `--threads 1` run (shard, wall_time_s and finished_at aside).
 
 usage: faults.py GEARSWEEP_BINARY SWEEP_FILE WORK_DIR
 """
@@ -39,7 +39,7 @@ def key(table, r):
 
 def rows(folder, table):
     t = ds.dataset(str(folder), format="parquet").to_table()
-    t = t.drop_columns([c for c in ("shard", "wall_time") if c in t.schema.names])
+    t = t.drop_columns([c for c in ("shard", "wall_time_s", "finished_at") if c in t.schema.names])
     out = {}
     for r in t.to_pylist():
         k = key(table, r)

@@ -270,7 +270,7 @@ fn modal_force_map_predicts_the_simulated_rim_peaks_n3_flexible() {
             let rpm = format!("{n:.1}");
             let sys = paper_system(&[flex, ("operating.sun_speed_rpm", &rpm)]);
             let out = gearsweep::post::run::simulate(&sys, &OutputOptions::default(), &caches);
-            out.unwrap().f64("rim_fluct_p2p")
+            out.unwrap().f64("rim_fluct_p2p_m")
         })
         .collect();
     let near = |a: f64, b: f64| (a - b).abs() <= (0.01 * b).max(20.0);
