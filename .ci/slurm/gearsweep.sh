@@ -64,7 +64,7 @@ scontrol -o show job "$job" | grep -q "Comment=gearsweep ci # test" || fail "the
 echo "slurm test: delete shard 2's parts, resubmit what is missing in one step"
 rm -f "$cluster"/runs/part-s00002-* "$cluster"/spectra/part-s00002-*
 job=$("$exe" slurm "$sweep" --out "$cluster" --shards 4 --parallel 2 --partition "$part" --missing --submit)
-scontrol -o show job "$job" | grep -q "ArrayTaskId=2 " || fail "--missing did not submit shard 2 alone: $(scontrol -o show job "$job")" "$cluster"
+scontrol -o show job "$job" | grep -Eq "ArrayTaskId=2(%[0-9]+)? " || fail "--missing did not submit shard 2 alone: $(scontrol -o show job "$job")" "$cluster"
 wait_job "$job"
 check_complete "$cluster" 4
 "$py" "$root/.ci/interop/compare.py" "$work/local" "$cluster"

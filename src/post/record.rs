@@ -238,7 +238,7 @@ pub const METRIC_COLUMNS: &[ColumnDef] = &[
         "chaos_k",
         F64,
         "1",
-        "0-1 test for chaos statistic K of an aperiodic steady state (near 1 chaotic, near 0 regular; NaN when periodic)",
+        "0-1 test for chaos statistic K of an aperiodic steady state (near 1 chaotic, near 0 regular; null when periodic or unresolved)",
     ),
     col(
         "rim_disp_rms_m",

@@ -328,7 +328,9 @@ fn metric_values(
             "contact_loss_ring" => Value::F64(ring.contact_loss),
             "orbit" => Value::Str(orbit.kind.as_str().to_string()),
             "orbit_period_cycles" => Value::I64(i64::from(orbit.period)),
-            "chaos_k" => Value::F64(orbit.chaos_k),
+            "chaos_k" => Some(orbit.chaos_k)
+                .filter(|k| k.is_finite())
+                .map_or(Value::Null, Value::F64),
             "rim_disp_rms_m" => rim.map_or(Value::Null, |r| Value::F64(r.rms)),
             "rim_disp_p2p_m" => rim.map_or(Value::Null, |r| Value::F64(r.p2p)),
             "rim_fluct_p2p_m" => rim.map_or(Value::Null, |r| Value::F64(r.fluct_p2p)),
