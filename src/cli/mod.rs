@@ -28,6 +28,7 @@ mod plan;
 mod report;
 mod resonances;
 mod ring;
+mod ring_fit;
 mod simulate;
 mod slurm;
 mod status;
@@ -63,6 +64,9 @@ enum Command {
     /// The ring body: its section from `[ring.structure]` and the ring modes its
     /// `ring.source` gives, in the columns of the ring-modes table (docs/RING.md).
     Ring(ring::RingArgs),
+    /// Fit the dimensions of a system's `[ring.structure]` to the paper's Table 2 (least
+    /// squares on the FE frequencies; docs/RING.md).
+    RingFit(ring_fit::RingFitArgs),
     /// One coupled run of a system: metrics of its steady window.
     Simulate(simulate::SimulateArgs),
     /// Write an sbatch array script that runs the shards of a sweep on a Slurm cluster.
@@ -152,6 +156,7 @@ pub fn main() -> ExitCode {
         Command::Modes(a) => modes::run(&a),
         Command::Resonances(a) => resonances::run(&a),
         Command::Ring(a) => ring::run(&a),
+        Command::RingFit(a) => ring_fit::run(&a),
         Command::Simulate(a) => simulate::run(&a),
         Command::Slurm(a) => slurm::run(&a),
         Command::K8s(a) => k8s::run(&a),

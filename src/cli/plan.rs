@@ -1,7 +1,8 @@
 //! `gearsweep plan SWEEP [--shards N] [--json] [--yes]`: runs per axis, total, shard split,
 //! disk and time estimates from a short calibration: a stratified sample of real runs
 //! (`runner::calibration_indices`), timed on the threads the sweep would use, with the
-//! estimate's two-standard-error band. The report is `sweep::estimate::PlanEstimate`, printed
+//! estimate's two-standard-error band, and the distinct ring structures the runs analyse (once
+//! each, priced by the analyses timed so far). The report is `sweep::estimate::PlanEstimate`, printed
 //! as JSON (`--json`) or as its text.
 
 use std::path::PathBuf;
@@ -47,6 +48,7 @@ pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
     check_shard_count(shards, plan.total())
         .map_err(|rule| Failure::Input(format!("--shards {shards}: {rule}")))?;
     let threads = worker_threads(a.threads, plan.total())?;
+    let ring_before = (plan.ring_cache().analyses(), plan.ring_cache().seconds());
     let cal = runner::calibrate(
         &plan,
         a.calibrate,
@@ -54,7 +56,13 @@ pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
         CALIBRATION_BUDGET,
         &crate::post::run::simulate,
     );
-    let est = estimate::plan_estimate(&plan, shards, threads, &cal)
+    let ring = estimate::RingCost {
+        calibration_analyses: plan.ring_cache().analyses() - ring_before.0,
+        calibration_seconds: plan.ring_cache().seconds() - ring_before.1,
+        analyses: plan.ring_cache().analyses(),
+        seconds: plan.ring_cache().seconds(),
+    };
+    let est = estimate::plan_estimate(&plan, shards, threads, &cal, &ring)
         .map_err(|e| Failure::Engine(e.into()))?;
     if a.json {
         let v = serde_json::to_value(&est).map_err(|e| Failure::Engine(e.into()))?;

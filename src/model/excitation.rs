@@ -20,6 +20,7 @@ use crate::model::raw::{
     RawDamping, RawEccentricity, RawErrors, RawMesh, RawMeshError, RawRing, RawSolver,
     RingModelKind, RingSource, Scheme,
 };
+use crate::model::check;
 use crate::source::{SourceMap, SpecError};
 
 /// An eccentricity: amplitude (m) and phase at t = 0 (rad).
@@ -363,6 +364,8 @@ pub struct RingSettings {
     pub measure_angle: f64,
     /// Modal stiffness factor.
     pub stiffness_scale: f64,
+    /// `source = "structure"`: highest frequency of a coupled FE mode (Hz); `None`: all.
+    pub max_frequency_hz: Option<f64>,
 }
 
 /// Default ring modal damping ratio.
@@ -416,5 +419,6 @@ pub fn ring(map: &SourceMap, raw: Option<&RawRing>) -> Result<RingSettings, Spec
         )?,
         measure_angle: angle.to_radians(),
         stiffness_scale: scale,
+        max_frequency_hz: check::opt_pos(map, "ring.max_frequency_hz", r.max_frequency_hz)?,
     })
 }

@@ -4,8 +4,8 @@
 //! Module order: each module imports only modules listed before it (outside tests), so the
 //! model has no import circle. Leaves first:
 //!
-//! 1. `csv`, `raw`, `defaults`, `check`: CSV conventions, raw TOML types, defaults, value
-//!    rules;
+//! 1. `csv`, `raw`, `defaults`, `check`, `reference`: CSV conventions, raw TOML types,
+//!    defaults, value rules, the published reference values;
 //! 2. `geometry` (involute relations), `stiffness` (ISO 6336-1 method B, `MeshCycle`);
 //! 3. `material`, `ring_fe` (the ring body's section and its finite elements), `excitation`,
 //!    `mesh_table`;
@@ -17,7 +17,9 @@
 //! 6. `lumped` (the Lin & Parker matrices, from `lumped_params`), `ring` (uses `excitation`,
 //!    `gearset`, `material`, `ring_structure`, `frd`), `mesh_stiffness` (uses `gearset`, `lumped_params`,
 //!    `mesh_table`);
-//! 7. `system`, the top: the validating constructor over all of the above;
+//! 7. `system`, the top: the validating constructor over all of the above; `ring_fit` (the
+//!    ring structure fitted to a published modal table; uses `ring`, `ring_structure`,
+//!    `ring_fe`, `reference`);
 //! 8. `pem` (potential energy method, fed from a `System`) and `samples` (canonical systems).
 
 pub mod check;
@@ -39,17 +41,19 @@ pub mod raw;
 pub mod reference;
 pub mod ring;
 pub mod ring_fe;
+pub mod ring_fit;
 pub mod ring_structure;
 pub mod samples;
 pub mod stiffness;
 pub mod system;
 
 /// The model's modules in the order of the list above: each may import only those before it.
-pub const MODULE_ORDER: [&str; 22] = [
+pub const MODULE_ORDER: [&str; 24] = [
     "csv",
     "raw",
     "defaults",
     "check",
+    "reference",
     "geometry",
     "stiffness",
     "material",
@@ -66,6 +70,7 @@ pub const MODULE_ORDER: [&str; 22] = [
     "ring",
     "mesh_stiffness",
     "system",
+    "ring_fit",
     "pem",
     "samples",
 ];
@@ -83,14 +88,17 @@ mod tests {
         include_str!("ring_fe/assemble.rs"),
         include_str!("ring_fe/eigen.rs"),
         include_str!("ring_fe/modes.rs"),
+        include_str!("ring_fe/cache.rs"),
+        include_str!("ring_fe/statics.rs"),
     ];
 
     /// Source files of each model module, in [`MODULE_ORDER`].
-    const SOURCES: [&[&str]; 22] = [
+    const SOURCES: [&[&str]; 24] = [
         &[include_str!("csv.rs")],
         &[include_str!("raw.rs")],
         &[include_str!("defaults.rs")],
         &[include_str!("check.rs")],
+        &[include_str!("reference.rs")],
         &[include_str!("geometry.rs")],
         &[include_str!("stiffness.rs")],
         &[include_str!("material.rs")],
@@ -107,6 +115,7 @@ mod tests {
         &[include_str!("ring.rs")],
         &[include_str!("mesh_stiffness.rs")],
         &[include_str!("system.rs")],
+        &[include_str!("ring_fit.rs")],
         &[include_str!("pem.rs")],
         &[include_str!("samples.rs")],
     ];

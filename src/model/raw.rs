@@ -89,6 +89,11 @@ pub struct RawRing {
     /// Multiply every modal stiffness by this factor (> 0; a stiffening study). Default 1.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stiffness_scale: Option<f64>,
+    /// `source = "structure"`: couple only the FE modes at or below this frequency in Hz
+    /// (> 0; the paper's set is its first 20 modes, up to 2.6 kHz). Default: every mode the
+    /// analysis keeps (6 per harmonic and family, harmonics 0..=10).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_frequency_hz: Option<f64>,
     /// The ring body's cross-section (rim, axial web, radial flange, clamp), for
     /// `source = "structure"` (built-in finite elements) and `gearsweep ring`.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -18,13 +18,14 @@
 //! ½ M q̇²), i.e. normalised to unit radial amplitude R = 1 at the mesh radius.
 
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 use crate::model::excitation::RingSettings;
 use crate::model::frd::{self, CalculixSettings, CircleMode};
 use crate::model::gearset::GearSet;
 use crate::model::material::Material;
 use crate::model::raw::{RawRing, RingModelKind, RingSource};
-use crate::model::ring_fe::{self, Family, ModeClass};
+use crate::model::ring_fe::{self, Family, FeModes, ModeClass, RingFeCache, SupportStiffness};
 use crate::model::ring_structure::RingStructure;
 use crate::source::{SourceMap, SpecError};
 
@@ -465,6 +466,12 @@ pub struct RingBody {
     pub structure: Option<RingStructure>,
     /// How a CalculiX `.frd` is read (`ring.source = "calculix"` only).
     pub calculix: Option<CalculixSettings>,
+    /// The structure's modes by the built-in FE ([`RingBody::with_fe`]: computed when a run
+    /// couples them, `ring.source = "structure"` with `ring.model = "modal"`).
+    pub fe_modes: Option<Arc<FeModes>>,
+    /// The structure's static support stiffness at the mesh circle ([`RingBody::with_fe`],
+    /// whenever a structure is given): the default supports of the rigid ring.
+    pub support: Option<SupportStiffness>,
 }
 
 impl RingBody {
@@ -504,8 +511,59 @@ impl RingBody {
         Ok(Self {
             structure,
             calculix,
+            fe_modes: None,
+            support: None,
         })
     }
+
+    /// This body with the FE results a system needs, taken from (or computed into) `cache`:
+    /// the structure's static support stiffness whenever a structure is given, and its modes
+    /// when `settings` couple them (`source = "structure"`, `model = "modal"`). A failed
+    /// analysis is an error at the `ring.structure` key of `map`.
+    pub fn with_fe(
+        mut self,
+        map: &SourceMap,
+        settings: &RingSettings,
+        material: &Material,
+        cache: &RingFeCache,
+    ) -> Result<Self, SpecError> {
+        let Some(st) = &self.structure else {
+            return Ok(self);
+        };
+        let (elastic, probes) = fe_inputs(st, material);
+        let opts = ring_fe::FeOptions::default();
+        let err = |e: ring_fe::RingFeError| map.error("ring.structure", e.to_string());
+        let surface = ring_fe::statics::Surface {
+            r_m: st.mesh_point.r_m,
+            z_min_m: 0.0,
+            z_max_m: st.rim_width_m,
+        };
+        let support = cache
+            .support_stiffness(&st.section, &elastic, &opts, &surface)
+            .map_err(err)?;
+        self.support = Some(*support);
+        if settings.source == RingSource::Structure && settings.model == RingModelKind::Modal {
+            let fe = cache
+                .modes(&st.section, &elastic, &opts, &probes)
+                .map_err(err)?;
+            self.fe_modes = Some(fe);
+        }
+        Ok(self)
+    }
+}
+
+/// The FE material of `material` and the probes of `st` (mesh point, rim probe).
+pub fn fe_inputs(st: &RingStructure, material: &Material) -> (ring_fe::Elastic, [ring_fe::Point; 2]) {
+    let elastic = ring_fe::Elastic {
+        youngs_pa: material.youngs_modulus,
+        poisson: material.poisson_ratio,
+        density_kg_m3: material.density,
+    };
+    let probes = [st.mesh_point, st.rim_probe].map(|p| ring_fe::Point {
+        r_m: p.r_m,
+        z_m: p.z_m,
+    });
+    (elastic, probes)
 }
 
 /// Modes below this frequency (Hz) of an imported FE result are free-body motions (zero
@@ -846,8 +904,9 @@ pub fn load(
 
 /// The ring modes of `[ring.structure]` by the built-in finite elements
 /// ([`ring_fe::analyse`] with its default options, probes at the structure's mesh point and
-/// rim probe): rigid-body motions left out, each mode scaled as [`scaled_mode`] says (the same
-/// rule as the CalculiX import, so the two routes compare), ascending in frequency.
+/// rim probe; the body's cached analysis when [`RingBody::with_fe`] made one): rigid-body
+/// motions left out, each mode scaled as [`scaled_mode`] says (the same rule as the CalculiX
+/// import, so the two routes compare), ascending in frequency.
 fn structure_modes(input: &RingInput) -> Result<Vec<RingMode>, SpecError> {
     let err = |rule: String| SpecError {
         file: format!("system `{}`", input.system_name),
@@ -860,23 +919,25 @@ fn structure_modes(input: &RingInput) -> Result<Vec<RingMode>, SpecError> {
         .structure
         .as_ref()
         .ok_or_else(|| err("source = \"structure\" needs a [ring.structure] table".into()))?;
-    let m = input.material;
-    let elastic = ring_fe::Elastic {
-        youngs_pa: m.youngs_modulus,
-        poisson: m.poisson_ratio,
-        density_kg_m3: m.density,
+    let fe = match &input.body.fe_modes {
+        Some(fe) => Arc::clone(fe),
+        None => {
+            let (elastic, probes) = fe_inputs(st, input.material);
+            let opts = ring_fe::FeOptions::default();
+            let fe = ring_fe::analyse(&st.section, &elastic, &opts, &probes);
+            Arc::new(fe.map_err(|e| err(e.to_string()))?)
+        }
     };
-    let probes = [st.mesh_point, st.rim_probe].map(|p| ring_fe::Point {
-        r_m: p.r_m,
-        z_m: p.z_m,
-    });
-    let fe = ring_fe::analyse(
-        &st.section,
-        &elastic,
-        &ring_fe::FeOptions::default(),
-        &probes,
-    )
-    .map_err(|e| err(e.to_string()))?;
+    let mut modes = modes_of_fe(&fe, input.settings.damping_ratio);
+    if let Some(top) = input.settings.max_frequency_hz {
+        modes.retain(|m| m.frequency_hz <= top);
+    }
+    Ok(modes)
+}
+
+/// The ring modes of the FE result `fe` (rigid-body motions left out, scaled as
+/// [`scaled_mode`] says, damping ratio `damping`), ascending in frequency.
+pub fn modes_of_fe(fe: &FeModes, damping: f64) -> Vec<RingMode> {
     let mut out = Vec::new();
     for (k, f) in fe.modes.iter().enumerate() {
         if f.class == ModeClass::RigidBody {
@@ -905,14 +966,8 @@ fn structure_modes(input: &RingInput) -> Result<Vec<RingMode>, SpecError> {
             max_disp_m,
         };
         let label = format!("{}ND{}-fe{}", f.harmonic, twin_tag(f.harmonic, o), k + 1);
-        out.push(scaled_mode(
-            label,
-            f.freq_hz,
-            &shape,
-            kind,
-            input.settings.damping_ratio,
-        ));
+        out.push(scaled_mode(label, f.freq_hz, &shape, kind, damping));
     }
     out.sort_by(|x, y| x.frequency_hz.total_cmp(&y.frequency_hz));
-    Ok(out)
+    out
 }

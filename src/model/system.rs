@@ -19,6 +19,7 @@ use crate::model::operating::{Operating, ToothLoad};
 use crate::model::planets::Planets;
 use crate::model::raw::{MeshVariation, RawSystem};
 use crate::model::ring::{self, RingBody, RingInput, RingModel};
+use crate::model::ring_fe::RingFeCache;
 use crate::model::stiffness;
 use crate::source::{SourceMap, SpecError, parse_toml};
 
@@ -243,6 +244,19 @@ impl System {
         map: &SourceMap,
         read: &dyn Fn(&str) -> Result<String, String>,
     ) -> Result<Self, SpecError> {
+        Self::from_raw_cached(raw, map, read, &RingFeCache::new())
+    }
+
+    /// [`System::from_raw`] with the ring body's finite-element results (modes of
+    /// `ring.source = "structure"`, static support stiffness) taken from, or computed into,
+    /// `cache`: a sweep passes one cache to all its runs, so each distinct ring structure is
+    /// analysed once.
+    pub fn from_raw_cached(
+        raw: RawSystem,
+        map: &SourceMap,
+        read: &dyn Fn(&str) -> Result<String, String>,
+        cache: &RingFeCache,
+    ) -> Result<Self, SpecError> {
         let mut warnings = Vec::new();
         let material = Material::from_raw(map, raw.material.as_ref())?;
         // The planet count first: its rule is reported before any gear rule.
@@ -262,7 +276,7 @@ impl System {
             g
         });
         let operating = Operating::from_raw(map, &raw.operating)?;
-        let lumped = LumpedParams::from_raw(map, &raw, gears.as_ref(), &material)?;
+        let mut lumped = LumpedParams::from_raw(map, &raw, gears.as_ref(), &material)?;
         let errors = excitation::errors(map, raw.errors.as_ref(), count)?;
         let damping = excitation::damping(map, raw.damping.as_ref())?;
         let contact = excitation::contact(map, raw.mesh.as_ref())?;
@@ -287,7 +301,9 @@ impl System {
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "system".into())
         });
-        let ring_body = RingBody::from_raw(map, raw.ring.as_ref(), gears.as_ref())?;
+        let ring_body = RingBody::from_raw(map, raw.ring.as_ref(), gears.as_ref())?
+            .with_fe(map, &ring, &material, cache)?;
+        structure_supports(&raw, &ring_body, &mut lumped);
         let ring_input = RingInput::new(
             &ring,
             &ring_body,
@@ -373,6 +389,59 @@ impl System {
     pub fn kinematics(&self) -> Option<Kinematics> {
         let g = self.gears.as_ref()?;
         Some(Kinematics::of(g, &self.operating, self.planets.count))
+    }
+}
+
+/// The content key of the modal analysis of the ring structure that `raw` couples into its
+/// runs (`ring.source = "structure"`, `ring.model = "modal"`; the key of
+/// [`RingFeCache::modes`]), `None` when it couples none. Validates only what the key needs
+/// (material, gears, `[ring]`, `[ring.structure]`), so a plan can count the distinct
+/// structures of a sweep without analysing them.
+pub fn ring_analysis_key(
+    raw: &RawSystem,
+    map: &SourceMap,
+) -> Result<Option<crate::model::ring_fe::cache::Key>, SpecError> {
+    let settings = excitation::ring(map, raw.ring.as_ref())?;
+    if settings.source != crate::model::raw::RingSource::Structure
+        || settings.model != crate::model::raw::RingModelKind::Modal
+    {
+        return Ok(None);
+    }
+    let material = Material::from_raw(map, raw.material.as_ref())?;
+    let gears = raw
+        .gears
+        .as_ref()
+        .map(|g| GearSet::from_raw(map, g, raw.mesh.as_ref()))
+        .transpose()?;
+    let body = RingBody::from_raw(map, raw.ring.as_ref(), gears.as_ref())?;
+    let Some(st) = &body.structure else {
+        return Ok(None);
+    };
+    let (elastic, probes) = ring::fe_inputs(st, &material);
+    let opts = crate::model::ring_fe::FeOptions::default();
+    Ok(Some(crate::model::ring_fe::cache::key(
+        &st.section,
+        &elastic,
+        &opts,
+        &probes,
+    )))
+}
+
+/// The ring's supports a user did not set, from the ring structure's static stiffness at the
+/// mesh circle when a structure is given: `supports.ring_bearing_n_per_m` = the radial
+/// stiffness of the m = 1 solution, `supports.ring_torsional_n_per_m` = the torsional
+/// stiffness of the m = 0 solution on the lumped ring's u = r θ (docs/RING.md, "The rigid
+/// limit"). Keys set in `[supports]` are kept.
+fn structure_supports(raw: &RawSystem, body: &RingBody, lumped: &mut LumpedParams) {
+    let Some(k) = &body.support else {
+        return;
+    };
+    let s = raw.supports.as_ref();
+    if s.and_then(|s| s.ring_bearing_n_per_m).is_none() {
+        lumped.k_ring = k.radial_n_per_m;
+    }
+    if s.and_then(|s| s.ring_torsional_n_per_m).is_none() {
+        lumped.ku_ring = k.torsional_on_radius(lumped.ring.radius);
     }
 }
 

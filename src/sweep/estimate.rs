@@ -13,7 +13,7 @@ use std::time::Duration;
 
 use serde::Serialize;
 
-use crate::sweep::plan::Plan;
+use crate::sweep::plan::{Plan, StructureCount};
 use crate::sweep::runner;
 use crate::sweep::store::{self, EncodeError, RunRecord, Schemas};
 use crate::sweep::tables::TableKind;
@@ -65,6 +65,36 @@ pub struct CalibrationSummary {
     pub threads: usize,
 }
 
+/// The ring structures' modal analyses: how many the sweep needs and what one costs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct RingStructures {
+    /// Distinct ring structures whose modes the runs couple (an upper bound when `exact` is
+    /// false): the modal analyses the sweep costs, each done once.
+    pub distinct: u64,
+    /// Whether `distinct` was counted exactly.
+    pub exact: bool,
+    /// Mean wall time of one modal analysis timed so far (plan load and calibration), s;
+    /// `None` when none was made.
+    pub seconds_per_analysis: Option<f64>,
+    /// Wall time the analyses add to the sweep on the estimate's threads, s (in
+    /// `estimate.wall_seconds`).
+    pub wall_seconds: Option<f64>,
+}
+
+/// The modal analyses of ring structures done by the calibration runs (the rest of their
+/// time is per run) and by the plan so far.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct RingCost {
+    /// Analyses made during the calibration.
+    pub calibration_analyses: usize,
+    /// Their wall time, s.
+    pub calibration_seconds: f64,
+    /// Analyses made in all (plan load and calibration).
+    pub analyses: usize,
+    /// Their wall time, s.
+    pub seconds: f64,
+}
+
 /// The estimates; each `None` without calibration runs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Estimate {
@@ -96,21 +126,50 @@ pub struct PlanEstimate {
     pub shards: Vec<ShardSummary>,
     /// The calibration runs.
     pub calibration: CalibrationSummary,
+    /// The ring structures' modal analyses (in the wall-time estimate once each).
+    pub ring_structures: RingStructures,
     /// Disk and wall-time estimates.
     pub estimate: Estimate,
 }
 
+/// The wall time of the ring structures' analyses: ⌈distinct / threads⌉ rounds of the mean
+/// analysis time (s), and the structures' summary.
+fn ring_structures(count: StructureCount, ring: &RingCost, threads: usize) -> RingStructures {
+    let per = (ring.analyses > 0).then(|| ring.seconds / ring.analyses as f64);
+    RingStructures {
+        distinct: count.distinct,
+        exact: count.exact,
+        seconds_per_analysis: per,
+        wall_seconds: per.map(|t| count.distinct.div_ceil(threads.max(1) as u64) as f64 * t),
+    }
+}
+
 /// The report of `plan` split into `shards` (≥ 1) from the calibration runs `cal` (record and
-/// wall time of each, as [`runner::calibrate`] returns them) timed on `threads` threads.
+/// wall time of each, as [`runner::calibrate`] returns them) timed on `threads` threads, with
+/// the ring structures' analyses `ring`: the calibration's share of them is taken out of the
+/// per-run time and the plan's distinct structures are added once each.
 pub fn plan_estimate(
     plan: &Plan,
     shards: u64,
     threads: usize,
     cal: &[(RunRecord, Duration)],
+    ring: &RingCost,
 ) -> Result<PlanEstimate, EstimateError> {
     let recs: Vec<&RunRecord> = cal.iter().map(|(r, _)| r).collect();
-    let secs: Vec<f64> = cal.iter().map(|(_, d)| d.as_secs_f64()).collect();
-    let wall = runner::wall_estimate(&secs, plan.total(), threads);
+    let share = if cal.is_empty() {
+        0.0
+    } else {
+        ring.calibration_seconds / cal.len() as f64
+    };
+    let secs: Vec<f64> = cal
+        .iter()
+        .map(|(_, d)| (d.as_secs_f64() - share).max(0.0))
+        .collect();
+    let rings = ring_structures(plan.ring_structures(), ring, threads);
+    let wall = runner::wall_estimate(&secs, plan.total(), threads).map(|mut w| {
+        w.wall += rings.wall_seconds.unwrap_or(0.0);
+        w
+    });
     let parts = plan.total().div_ceil(plan.output().batch_size);
     let disk = disk_bytes(&Schemas::of(plan), &recs, plan.total(), parts)?;
     let failed = cal
@@ -150,6 +209,7 @@ pub fn plan_estimate(
             failed,
             threads,
         },
+        ring_structures: rings,
         estimate: Estimate {
             disk_bytes: disk,
             wall_seconds: wall.map(|e| e.wall),
@@ -245,6 +305,18 @@ impl PlanEstimate {
             "calibration: {} runs (a stratified sample, {} threads), {t:.4} s per run",
             c.runs, c.threads
         )?;
+        let r = &self.ring_structures;
+        if r.distinct > 0 {
+            let bound = if r.exact { "" } else { "at most " };
+            let per = r
+                .seconds_per_analysis
+                .map_or(String::new(), |t| format!(", {t:.3} s each, once per structure"));
+            writeln!(
+                f,
+                "ring structures: {bound}{} distinct modal analyses{per}",
+                r.distinct
+            )?;
+        }
         writeln!(f, "estimate: {:.1} MB on disk", d as f64 / 1e6)?;
         let band = e.wall_seconds_two_se.map_or(String::new(), |s| {
             format!(" ± {s:.0} s (two standard errors of the sample)")
@@ -285,7 +357,7 @@ mod tests {
             "[axes]\n\"operating.sun_speed_rpm\" = { from = 100, to = 1000, step = 100 }\n[output]\nbatch_size = 4\n",
         );
         let cal = [failed(1, 1.0), failed(5, 3.0)];
-        let e = plan_estimate(&p, 3, 2, &cal).unwrap();
+        let e = plan_estimate(&p, 3, 2, &cal, &RingCost::default()).unwrap();
         assert_eq!((e.total_runs, e.batch_size, e.parts), (10, 4, 3));
         assert_eq!(
             e.axes,
@@ -312,7 +384,7 @@ mod tests {
             text.ends_with("calibration run failed: run 5: diverged"),
             "{text}"
         );
-        let none = plan_estimate(&p, 1, 2, &[]).unwrap();
+        let none = plan_estimate(&p, 1, 2, &[], &RingCost::default()).unwrap();
         assert_eq!(none.estimate.disk_bytes, None);
         assert!(
             none.to_string()

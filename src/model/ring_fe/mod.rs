@@ -13,13 +13,17 @@
 //! the probes and the mass normalised at the mesh circle.
 
 pub mod assemble;
+pub mod cache;
 pub mod eigen;
 pub mod element;
 pub mod mesh;
 pub mod modes;
 pub mod section;
+pub mod statics;
 
+pub use cache::RingFeCache;
 pub use modes::{Family, FeMode, FeModes, ModeClass, Orientation, RingModeFields};
+pub use statics::SupportStiffness;
 
 use section::Section;
 
@@ -127,6 +131,10 @@ pub enum RingFeError {
         /// Axial position, m.
         z_m: f64,
     },
+    /// A static solution was asked of a body without a clamp (a free body has no static
+    /// support stiffness).
+    #[error("the ring section has no clamp: a free body has no static support stiffness")]
+    Free,
     /// The eigen-solution failed at harmonic `harmonic`.
     #[error("ring FE harmonic {harmonic}: {source}")]
     Eigen {

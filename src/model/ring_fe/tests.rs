@@ -528,3 +528,88 @@ fn default_mesh_is_converged_on_an_l_ring() {
     }
     assert!(checked >= 10, "{checked} modes below 3 kHz");
 }
+
+/// A thin tube (R = 0.1 m mean, t = 5 mm, L = 2 m) clamped on its end face z = 0, loaded over
+/// its whole inner surface, as a cantilever. Torsion (uniform torque per length, twist
+/// averaged over the length): k_θ = 3 G J / L with J = π(r_o⁴ − r_i⁴)/2, exact for a circular
+/// tube in St Venant torsion; the load on the inner surface instead of the wall's mid-surface
+/// shears the wall through its thickness, O(t/R) = 5 %·(small) of the twist. Bending (uniform
+/// lateral load, deflection averaged over the length): δ = F L³/(20 E I) + F L/(3 κ G A)
+/// (Timoshenko beam; κ = 0.5 for a thin tube, Cowper 1966, J. Appl. Mech. 33:335; the shear
+/// term is 4 % of δ here). Tolerance 2 %: beam theory against the solid (Poisson's effect at
+/// the clamp and the surface load's through-thickness shear), not the mesh.
+#[test]
+fn static_support_stiffness_of_a_clamped_tube_is_the_cantilevers() {
+    let (rm, t, l) = (0.1, 0.005, 2.0);
+    let (ri, ro) = (rm - t / 2.0, rm + t / 2.0);
+    let s = Section {
+        blocks: vec![block(ri, ro, 0.0, l)],
+        clamps: vec![Clamp::AxialFace {
+            z_m: 0.0,
+            r_min_m: ri,
+            r_max_m: ro,
+        }],
+    };
+    let opts = FeOptions {
+        element_size_m: 0.01,
+        ..FeOptions::default()
+    };
+    let surface = statics::Surface {
+        r_m: ri,
+        z_min_m: 0.0,
+        z_max_m: l,
+    };
+    let k = statics::support_stiffness(&s, &STEEL, &opts, &surface).unwrap();
+    let g = STEEL.youngs_pa / (2.0 * (1.0 + STEEL.poisson));
+    let j = PI * (ro.powi(4) - ri.powi(4)) / 2.0;
+    let kt = 3.0 * g * j / l;
+    let dev_t = k.torsional_n_m_per_rad / kt - 1.0;
+    assert!(dev_t.abs() < 0.02, "torsion {dev_t:+.4}");
+    let i = PI * (ro.powi(4) - ri.powi(4)) / 4.0;
+    let a = PI * (ro * ro - ri * ri);
+    let delta = l.powi(3) / (20.0 * STEEL.youngs_pa * i) + l / (3.0 * 0.5 * g * a);
+    let dev_r = k.radial_n_per_m * delta - 1.0;
+    assert!(dev_r.abs() < 0.02, "bending {dev_r:+.4}");
+    // A free body has no static stiffness.
+    let free = Section {
+        clamps: vec![],
+        ..s
+    };
+    assert_eq!(
+        statics::support_stiffness(&free, &STEEL, &opts, &surface),
+        Err(RingFeError::Free)
+    );
+}
+
+/// The cache analyses each distinct input once and shares it: the same section twice is one
+/// analysis, a section 1 µm thicker is another.
+#[test]
+fn the_cache_analyses_each_distinct_section_once() {
+    let section = |t: f64| Section {
+        blocks: vec![block(0.3, 0.3 + t, 0.0, 0.02)],
+        clamps: vec![Clamp::RadialFace {
+            r_m: 0.3 + t,
+            z_min_m: 0.0,
+            z_max_m: 0.02,
+        }],
+    };
+    let opts = FeOptions {
+        harmonic_max: 2,
+        modes_per_harmonic: 2,
+        element_size_m: 0.01,
+        ..FeOptions::default()
+    };
+    let probe = [Point {
+        r_m: 0.3,
+        z_m: 0.01,
+    }];
+    let cache = RingFeCache::new();
+    let a = cache.modes(&section(0.01), &STEEL, &opts, &probe).unwrap();
+    let b = cache.modes(&section(0.01), &STEEL, &opts, &probe).unwrap();
+    assert!(std::sync::Arc::ptr_eq(&a, &b));
+    assert_eq!(cache.analyses(), 1);
+    let c = cache.modes(&section(0.010001), &STEEL, &opts, &probe).unwrap();
+    assert_eq!(cache.analyses(), 2);
+    assert_ne!(a.modes[0].freq_hz, c.modes[0].freq_hz);
+    assert_eq!(*a, analyse(&section(0.01), &STEEL, &opts, &probe).unwrap());
+}

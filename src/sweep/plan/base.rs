@@ -9,6 +9,7 @@ use toml::{Table, Value};
 
 use super::{Ctx, ReadFile, files_reader};
 use crate::model::raw::RawSystem;
+use crate::model::ring_fe::RingFeCache;
 use crate::model::system::System;
 use crate::source::{SourceMap, SpecError};
 use crate::sweep::keypath;
@@ -38,6 +39,7 @@ pub(super) fn base_system(
     raw: &RawSweep,
     dir: &Path,
     read: &ReadFile<'_>,
+    ring_cache: &RingFeCache,
 ) -> Result<Base, SpecError> {
     let mut src = source(cx, raw, dir, read)?;
     check_finite(cx, "system", &Value::Table(src.table.clone()))?;
@@ -45,7 +47,8 @@ pub(super) fn base_system(
     let base_raw = raw_from_table(&src.table).map_err(|(k, r)| base_error(cx, &src, k, r))?;
     // The base system must be valid. Rule errors of an inline system point at the sweep
     // file; errors reading a file the system names point at that file.
-    System::from_raw(base_raw, &src.map, &files_reader(&src.files_dir, read)).map_err(|e| {
+    let files = files_reader(&src.files_dir, read);
+    System::from_raw_cached(base_raw, &src.map, &files, ring_cache).map_err(|e| {
         if src.inline && e.file == src.map.file() {
             base_error(cx, &src, e.key, e.rule)
         } else {

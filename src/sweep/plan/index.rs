@@ -104,7 +104,12 @@ impl Plan {
             Ok(raw) => match identity::run_id(&raw) {
                 Ok(id) => (
                     id,
-                    System::from_raw(raw, &map, &files_reader(&self.files_dir, &read_fs))
+                    System::from_raw_cached(
+                        raw,
+                        &map,
+                        &files_reader(&self.files_dir, &read_fs),
+                        &self.ring_cache,
+                    )
                         .map_err(|e| e.to_string()),
                 ),
                 Err(e) => (

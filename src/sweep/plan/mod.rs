@@ -20,11 +20,14 @@ mod axes;
 mod base;
 mod index;
 mod shard;
+mod structures;
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use toml::{Table, Value};
 
+use crate::model::ring_fe::RingFeCache;
 use crate::source::{SourceMap, SpecError};
 use crate::sweep::identity;
 use crate::sweep::spec::{self, RawOutput, RawSweep};
@@ -33,6 +36,7 @@ pub use axes::{AxisColumn, AxisType, Dim, Dist, Values, column_name, unit_of};
 pub use base::raw_from_table;
 pub use index::{Assignment, Resolved};
 pub use shard::{MAX_SHARDS, check_shard_count, shard_of, shard_range};
+pub use structures::{MAX_ENUMERATED, StructureCount};
 
 /// Largest grid accepted without `--yes`.
 pub const MAX_RUNS_WITHOUT_YES: u64 = 1_000_000_000;
@@ -118,6 +122,9 @@ pub struct Plan {
     output: OutputSpec,
     spec_hash: String,
     files_dir: PathBuf,
+    /// The ring structures' FE results, shared by every run the plan resolves (and by its
+    /// clones): each distinct structure is analysed once per process.
+    ring_cache: Arc<RingFeCache>,
 }
 
 /// Locates errors of a sweep file.
@@ -171,7 +178,8 @@ impl Plan {
         read: &ReadFile<'_>,
     ) -> Result<Self, SpecError> {
         let cx = Ctx { map };
-        let base = base::base_system(&cx, &raw, dir, read)?;
+        let ring_cache = Arc::new(RingFeCache::new());
+        let base = base::base_system(&cx, &raw, dir, read, &ring_cache)?;
         let axes = axes::build(&cx, &raw, &base.table)?;
         let total = product_size(&cx, &raw, &axes.dims, allow_huge)?;
         let output = output_spec(&cx, &raw.output)?;
@@ -186,6 +194,7 @@ impl Plan {
             output,
             spec_hash: String::new(),
             files_dir: base.files_dir,
+            ring_cache,
         };
         plan.spec_hash = plan
             .compute_hash()
@@ -243,6 +252,11 @@ impl Plan {
     /// the base system file's folder, or the sweep file's for an inline system.
     pub fn files_dir(&self) -> &Path {
         &self.files_dir
+    }
+
+    /// The ring structures' FE cache the plan's runs share (what it computed: its counters).
+    pub fn ring_cache(&self) -> &RingFeCache {
+        &self.ring_cache
     }
 
     fn compute_hash(&self) -> Result<String, identity::CanonError> {

@@ -1,0 +1,184 @@
+//! Static support stiffness of a clamped ring body at its mesh surface: what a rigid ring's
+//! supports stand for.
+//!
+//! The loads act where the meshes act: spread uniformly over the cylinder r = R (the body's
+//! inner surface, the teeth's roots) over the rim's width z₀..z₁ (L = z₁ − z₀), the
+//! displacements are their work-conjugate averages over that surface. (A load on one circle
+//! of the section would be a line load, whose displacement grows without bound as the mesh is
+//! refined.) With w_l = ∫ N_l dz / L the nodal weights of the surface (Σ w_l = 1):
+//!
+//! **Radial** (the ring's bearing stiffness k_r of the lumped model): a force F along x,
+//! p_x = F/(2πRL) per unit area, is the m = 1 load p_r = p_x cos θ, p_θ = −p_x sin θ. On the
+//! symmetric set (u_r = U cos θ, u_θ = V sin θ) its virtual work is (F/2) Σ w_l (δU_l − δV_l),
+//! so the nodal loads are +F w_l/2 on U and −F w_l/2 on V, and the work-conjugate translation
+//! is δ = Σ w_l (U_l − V_l)/2 (a rigid translation δ has U = δ, V = −δ). k_r = F/δ.
+//!
+//! **Torsional**: a tangential force F spread uniformly (moment F R) is the m = 0 torsional
+//! load F w_l on V; with V̄ = Σ w_l V_l, k_θ = F R / (V̄ / R) = F R²/V̄ (N·m/rad). The lumped
+//! model's torsional support on u = r_l θ is k_θ / r_l².
+//!
+//! Both are one band Cholesky of the harmonic's stiffness with the clamp applied; a free body
+//! (no clamp) has no static stiffness and is an error.
+
+use super::assemble::{self, Set};
+use super::element;
+use super::mesh::Mesh;
+use super::section::Section;
+use super::{Elastic, FeOptions, RingFeError, eigen, element_bound, validate};
+
+/// Static stiffness of the clamped body at its mesh surface.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SupportStiffness {
+    /// Radial (translational) stiffness k_r = F/δ of a uniform x-load on the surface, N/m.
+    pub radial_n_per_m: f64,
+    /// Torsional stiffness k_θ = M/φ of a uniform tangential load on the surface, N·m/rad.
+    pub torsional_n_m_per_rad: f64,
+    /// Radius of the surface the loads act on, m.
+    pub radius_m: f64,
+}
+
+impl SupportStiffness {
+    /// The torsional stiffness on the lumped model's coordinate u = r θ of radius `r_m`
+    /// (k_θ / r², N/m).
+    pub fn torsional_on_radius(&self, r_m: f64) -> f64 {
+        self.torsional_n_m_per_rad / (r_m * r_m)
+    }
+}
+
+/// The cylinder r = `r_m`, z = `z_min_m`..`z_max_m` of the section where the loads act.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surface {
+    /// Radius, m.
+    pub r_m: f64,
+    /// Lower axial bound, m.
+    pub z_min_m: f64,
+    /// Upper axial bound, m.
+    pub z_max_m: f64,
+}
+
+/// Three-point Gauss–Legendre abscissae and weights on [−1, 1] (exact for the quadratic edge
+/// shape functions).
+const GAUSS: [(f64, f64); 3] = [
+    (-0.774_596_669_241_483_4, 5.0 / 9.0),
+    (0.0, 8.0 / 9.0),
+    (0.774_596_669_241_483_4, 5.0 / 9.0),
+];
+
+/// The nodal weights w_l = ∫ N_l dz / L of `surface` (module docs), by node; `None` when no
+/// element edge lies on it.
+fn surface_weights(mesh: &Mesh, surface: &Surface) -> Option<Vec<(usize, f64)>> {
+    let tol = 1e-9 * surface.r_m.max(1e-3);
+    let len = surface.z_max_m - surface.z_min_m;
+    let mut w = vec![0.0; mesh.nodes.len()];
+    let mut any = false;
+    for (rect, nodes) in &mesh.elements {
+        // The edge of the element on the cylinder: its inner (ξ = −1) or outer (ξ = +1) side.
+        let xi = if (rect.r0 - surface.r_m).abs() <= tol {
+            -1.0
+        } else if (rect.r1 - surface.r_m).abs() <= tol {
+            1.0
+        } else {
+            continue;
+        };
+        let inside = rect.z0 >= surface.z_min_m - tol && rect.z1 <= surface.z_max_m + tol;
+        if !inside {
+            continue;
+        }
+        any = true;
+        let half = 0.5 * (rect.z1 - rect.z0);
+        for (eta, gw) in GAUSS {
+            let n = element::shape(rect, xi, eta);
+            for (l, &node) in nodes.iter().enumerate() {
+                w[node] += n[l][0] * gw * half / len;
+            }
+        }
+    }
+    any.then(|| {
+        w.into_iter()
+            .enumerate()
+            .filter(|(_, x)| *x != 0.0)
+            .collect()
+    })
+}
+
+/// Solve harmonic `m`, set `set` of `mesh` for the loads p_c w_l on component c (U, W, V
+/// order) of every surface node l, and return the weighted averages (Σ w_l U_l, Σ w_l V_l).
+fn solve_at(
+    mesh: &Mesh,
+    mat: &Elastic,
+    (m, set): (u32, Set),
+    weights: &[(usize, f64)],
+    loads: &[(usize, f64)],
+) -> Result<(f64, f64), RingFeError> {
+    let (map, n) = assemble::dof_map(mesh, set);
+    let d = element::elasticity(mat.youngs_pa, mat.poisson);
+    let (mut k, _) = assemble::assemble(mesh, m, &d, mat.density_kg_m3, &map, n);
+    let eigen_err = |source| RingFeError::Eigen {
+        harmonic: m,
+        source,
+    };
+    eigen::cholesky(&mut k).map_err(eigen_err)?;
+    let mut f = vec![0.0; n];
+    for &(node, w) in weights {
+        for &(c, p) in loads {
+            if let Some(i) = map[3 * node + c] {
+                f[i] += w * p;
+            }
+        }
+    }
+    eigen::solve(&k, &mut f);
+    let avg = |c: usize| -> f64 {
+        weights
+            .iter()
+            .map(|&(node, w)| w * map[3 * node + c].map_or(0.0, |i| f[i]))
+            .sum()
+    };
+    Ok((avg(0), avg(2)))
+}
+
+/// The static support stiffness of the clamped body `section` for loads on `surface` (module
+/// docs), on the mesh `opts` asks for.
+pub fn support_stiffness(
+    section: &Section,
+    mat: &Elastic,
+    opts: &FeOptions,
+    surface: &Surface,
+) -> Result<SupportStiffness, RingFeError> {
+    validate(section, mat, opts)?;
+    let bound = element_bound(section, opts);
+    if bound > super::MAX_ELEMENTS {
+        return Err(RingFeError::TooManyElements { elements: bound });
+    }
+    let mesh = super::mesh::build(section, opts.element_size_m, opts.min_divisions);
+    if let Some(index) = mesh.empty_clamp {
+        return Err(RingFeError::ClampOffSection { index });
+    }
+    if mesh.clamped.is_empty() {
+        return Err(RingFeError::Free);
+    }
+    let ok = surface.z_max_m > surface.z_min_m && surface.r_m > 0.0;
+    let weights = ok
+        .then(|| surface_weights(&mesh, surface))
+        .flatten()
+        .ok_or(RingFeError::ProbeOutside {
+            index: 0,
+            r_m: surface.r_m,
+            z_m: 0.5 * (surface.z_min_m + surface.z_max_m),
+        })?;
+    // Unit force F = 1 N: +1/2 on U (component 0), −1/2 on V (component 2).
+    let (u, v) = solve_at(
+        &mesh,
+        mat,
+        (1, Set::Full),
+        &weights,
+        &[(0, 0.5), (2, -0.5)],
+    )?;
+    let radial_n_per_m = 2.0 / (u - v);
+    let (_, vt) = solve_at(&mesh, mat, (0, Set::Torsional), &weights, &[(2, 1.0)])?;
+    let r = surface.r_m;
+    Ok(SupportStiffness {
+        radial_n_per_m,
+        torsional_n_m_per_rad: r * r / vt,
+        radius_m: r,
+    })
+}
