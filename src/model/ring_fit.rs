@@ -276,7 +276,8 @@ impl Problem<'_> {
 
     /// The residual vector at x (missing modes 100 %), or `None` for a refused geometry.
     fn residual(&self, x: &[f64]) -> Option<DVector<f64>> {
-        let c = compare(&self.modes(x)?, &self.targets);
+        let fe = self.modes(x)?;
+        let c = compare(&fe, &self.targets);
         Some(DVector::from_iterator(
             c.residuals.len(),
             c.residuals.iter().map(|r| r.deviation.unwrap_or(1.0)),

@@ -303,7 +303,7 @@ impl System {
         });
         let ring_body = RingBody::from_raw(map, raw.ring.as_ref(), gears.as_ref())?
             .with_fe(map, &ring, &material, cache)?;
-        structure_supports(&raw, &ring_body, &mut lumped);
+        structure_supports(&raw, &ring_body, ring.stiffness_scale, &mut lumped);
         let ring_input = RingInput::new(
             &ring,
             &ring_body,
@@ -430,18 +430,19 @@ pub fn ring_analysis_key(
 /// The ring's supports a user did not set, from the ring structure's static stiffness at the
 /// mesh circle when a structure is given: `supports.ring_bearing_n_per_m` = the radial
 /// stiffness of the m = 1 solution, `supports.ring_torsional_n_per_m` = the torsional
-/// stiffness of the m = 0 solution on the lumped ring's u = r θ (docs/RING.md, "The rigid
-/// limit"). Keys set in `[supports]` are kept.
-fn structure_supports(raw: &RawSystem, body: &RingBody, lumped: &mut LumpedParams) {
+/// stiffness of the m = 0 solution on the lumped ring's u = r θ, both times
+/// `ring.stiffness_scale` (which stands for the ring body's E: it scales the modal stiffnesses
+/// the same way; docs/RING.md, "The rigid limit"). Keys set in `[supports]` are kept.
+fn structure_supports(raw: &RawSystem, body: &RingBody, scale: f64, lumped: &mut LumpedParams) {
     let Some(k) = &body.support else {
         return;
     };
     let s = raw.supports.as_ref();
     if s.and_then(|s| s.ring_bearing_n_per_m).is_none() {
-        lumped.k_ring = k.radial_n_per_m;
+        lumped.k_ring = scale * k.radial_n_per_m;
     }
     if s.and_then(|s| s.ring_torsional_n_per_m).is_none() {
-        lumped.ku_ring = k.torsional_on_radius(lumped.ring.radius);
+        lumped.ku_ring = scale * k.torsional_on_radius(lumped.ring.radius);
     }
 }
 

@@ -11,6 +11,7 @@ mod report;
 mod resonances;
 mod ring;
 mod ring_cmd;
+mod ring_fit;
 mod schema;
 mod signals;
 mod simulate;

@@ -47,8 +47,13 @@ pub(super) fn base_system(
     let base_raw = raw_from_table(&src.table).map_err(|(k, r)| base_error(cx, &src, k, r))?;
     // The base system must be valid. Rule errors of an inline system point at the sweep
     // file; errors reading a file the system names point at that file.
-    let files = files_reader(&src.files_dir, read);
-    System::from_raw_cached(base_raw, &src.map, &files, ring_cache).map_err(|e| {
+    System::from_raw_cached(
+        base_raw,
+        &src.map,
+        &files_reader(&src.files_dir, read),
+        ring_cache,
+    )
+    .map_err(|e| {
         if src.inline && e.file == src.map.file() {
             base_error(cx, &src, e.key, e.rule)
         } else {

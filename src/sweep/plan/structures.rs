@@ -93,3 +93,50 @@ impl Plan {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+
+    use super::StructureCount;
+    use crate::sweep::plan::{Plan, read_fs};
+
+    /// A ring-design sweep of 4 web thicknesses × 2 speeds (8 runs): the plan counts 4
+    /// distinct ring structures, and resolving every run (what the sweep runner does per run)
+    /// costs 4 modal analyses, one per structure: none twice, whatever the speed. The plan's
+    /// validation of its base system is one more analysis, of the base structure (not among
+    /// the 4 thicknesses here); a second pass over the runs and a clone of the plan analyse
+    /// nothing.
+    #[test]
+    fn four_ring_designs_cost_four_modal_analyses() {
+        let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps"));
+        let text = "name = \"t\"\nsystem = \"systems/paper-l-ring-fitted.toml\"\n\
+                    [set]\n\"ring.model\" = \"modal\"\n\
+                    [axes]\n\"ring.structure.web.thickness_mm\" = [4.0, 5.0, 6.5, 8.0]\n\
+                    \"operating.sun_speed_rpm\" = [1000.0, 1200.0]\n";
+        let plan = Plan::from_text("t.toml", text, dir, false, &read_fs).unwrap();
+        assert_eq!(plan.ring_cache().analyses(), 1, "the base system's structure");
+        assert_eq!(
+            plan.ring_structures(),
+            StructureCount {
+                distinct: 4,
+                exact: true
+            }
+        );
+        assert_eq!(plan.ring_cache().analyses(), 1, "counting analyses nothing");
+        for g in 0..plan.total() {
+            let sys = plan.resolve(g).system.unwrap();
+            assert!(sys.ring_model().as_ref().is_some_and(|m| !m.modes.is_empty()));
+        }
+        assert_eq!(plan.ring_cache().analyses(), 1 + 4);
+        let clone = plan.clone();
+        for g in 0..plan.total() {
+            clone.resolve(g).system.unwrap();
+        }
+        assert_eq!(plan.ring_cache().analyses(), 1 + 4);
+        // A rigid-ring sweep couples no ring modes: nothing to analyse.
+        let rigid = text.replace("\"ring.model\" = \"modal\"", "\"ring.model\" = \"rigid\"");
+        let p = Plan::from_text("t.toml", &rigid, dir, false, &read_fs).unwrap();
+        assert_eq!(p.ring_structures().distinct, 0);
+    }
+}
