@@ -17,8 +17,8 @@ pub(super) struct RingFitArgs {
     /// System file (TOML) with a `[ring.structure]` table: its values are the starting point.
     system: PathBuf,
     /// A `[ring.structure]` key to fit (repeatable; each written in the system file with a
-    /// value > 0). Default: rim_thickness_mm, web.thickness_mm, web.length_mm,
-    /// flange.thickness_mm, flange.length_mm.
+    /// value > 0). Default: those of rim_thickness_mm, web.thickness_mm, web.length_mm,
+    /// flange.thickness_mm, flange.length_mm that the file writes.
     #[arg(long = "key", value_name = "KEY")]
     keys: Vec<String>,
     /// Most Levenberg–Marquardt iterations.
@@ -43,7 +43,7 @@ pub(super) fn run(a: &RingFitArgs) -> Result<(), Failure> {
     let file = a.system.display().to_string();
     let (raw, map) = parse_toml::<RawSystem>(&file, &text)?;
     let keys: Vec<String> = if a.keys.is_empty() {
-        DEFAULT_KEYS.iter().map(|k| k.to_string()).collect()
+        ring_fit::written_keys(&raw, &DEFAULT_KEYS)
     } else {
         a.keys.clone()
     };
@@ -51,10 +51,12 @@ pub(super) fn run(a: &RingFitArgs) -> Result<(), Failure> {
         max_iterations: a.max_iterations,
         ..FitOptions::default()
     };
-    let report = ring_fit::fit(&raw, &map, &keys, &published().paper.table2.modes, &opts)
-        .map_err(|e| match e {
-            ring_fit::FitError::Spec(s) => Failure::from(s),
-            other => Failure::Engine(other.into()),
+    let report =
+        ring_fit::fit(&raw, &map, &keys, &published().paper.table2.modes, &opts).map_err(|e| {
+            match e {
+                ring_fit::FitError::Spec(s) => Failure::from(s),
+                other => Failure::Engine(other.into()),
+            }
         })?;
     if a.json {
         let v = serde_json::to_value(&report).map_err(|e| Failure::Engine(e.into()))?;

@@ -16,11 +16,11 @@
 
 use std::f64::consts::PI;
 
+use crate::model::check;
 use crate::model::raw::{
     RawDamping, RawEccentricity, RawErrors, RawMesh, RawMeshError, RawRing, RawSolver,
     RingModelKind, RingSource, Scheme,
 };
-use crate::model::check;
 use crate::source::{SourceMap, SpecError};
 
 /// An eccentricity: amplitude (m) and phase at t = 0 (rad).

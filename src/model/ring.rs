@@ -553,7 +553,10 @@ impl RingBody {
 }
 
 /// The FE material of `material` and the probes of `st` (mesh point, rim probe).
-pub fn fe_inputs(st: &RingStructure, material: &Material) -> (ring_fe::Elastic, [ring_fe::Point; 2]) {
+pub fn fe_inputs(
+    st: &RingStructure,
+    material: &Material,
+) -> (ring_fe::Elastic, [ring_fe::Point; 2]) {
     let elastic = ring_fe::Elastic {
         youngs_pa: material.youngs_modulus,
         poisson: material.poisson_ratio,

@@ -243,6 +243,17 @@ fn slot<'a>(s: &'a mut RawRingStructure, key: &str) -> Option<&'a mut f64> {
     }
 }
 
+/// Those of `keys` that the `[ring.structure]` of `raw` writes (the keys a fit can start from).
+pub fn written_keys(raw: &RawSystem, keys: &[&str]) -> Vec<String> {
+    let Some(mut s) = raw.ring.as_ref().and_then(|r| r.structure.clone()) else {
+        return Vec::new();
+    };
+    keys.iter()
+        .filter(|k| slot(&mut s, k).is_some())
+        .map(|k| k.to_string())
+        .collect()
+}
+
 /// What one evaluation of a structure needs.
 struct Problem<'a> {
     map: &'a SourceMap,
@@ -451,9 +462,10 @@ pub fn fit(
 /// Levenberg–Marquardt from x0: the minimiser and the iterations made.
 fn minimise(p: &Problem, x0: Vec<f64>, opts: &FitOptions) -> Result<(Vec<f64>, usize), FitError> {
     let mut x = x0;
-    let mut r = p
-        .residual(&x)
-        .ok_or_else(|| p.map.error("ring.structure", "the starting structure breaks a rule"))?;
+    let mut r = p.residual(&x).ok_or_else(|| {
+        p.map
+            .error("ring.structure", "the starting structure breaks a rule")
+    })?;
     let mut cost = r.norm_squared();
     let mut lambda = 1e-2;
     let mut it = 0;
@@ -527,8 +539,16 @@ impl fmt::Display for FitReport {
             100.0 * self.start.rms,
             100.0 * self.fitted.max_abs
         )?;
-        writeln!(f, "pattern paper  (m.rank): {}", pat(&self.fitted.pattern_paper))?;
-        writeln!(f, "pattern fitted (m.rank): {}", pat(&self.fitted.pattern_fe))?;
+        writeln!(
+            f,
+            "pattern paper  (m.rank): {}",
+            pat(&self.fitted.pattern_paper)
+        )?;
+        writeln!(
+            f,
+            "pattern fitted (m.rank): {}",
+            pat(&self.fitted.pattern_fe)
+        )?;
         write!(
             f,
             "pattern {}; {} iterations, {} modal analyses",

@@ -308,9 +308,9 @@ impl PlanEstimate {
         let r = &self.ring_structures;
         if r.distinct > 0 {
             let bound = if r.exact { "" } else { "at most " };
-            let per = r
-                .seconds_per_analysis
-                .map_or(String::new(), |t| format!(", {t:.3} s each, once per structure"));
+            let per = r.seconds_per_analysis.map_or(String::new(), |t| {
+                format!(", {t:.3} s each, once per structure")
+            });
             writeln!(
                 f,
                 "ring structures: {bound}{} distinct modal analyses{per}",

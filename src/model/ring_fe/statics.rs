@@ -166,13 +166,7 @@ pub fn support_stiffness(
             z_m: 0.5 * (surface.z_min_m + surface.z_max_m),
         })?;
     // Unit force F = 1 N: +1/2 on U (component 0), −1/2 on V (component 2).
-    let (u, v) = solve_at(
-        &mesh,
-        mat,
-        (1, Set::Full),
-        &weights,
-        &[(0, 0.5), (2, -0.5)],
-    )?;
+    let (u, v) = solve_at(&mesh, mat, (1, Set::Full), &weights, &[(0, 0.5), (2, -0.5)])?;
     let radial_n_per_m = 2.0 / (u - v);
     let (_, vt) = solve_at(&mesh, mat, (0, Set::Torsional), &weights, &[(2, 1.0)])?;
     let r = surface.r_m;

@@ -532,8 +532,8 @@ fn default_mesh_is_converged_on_an_l_ring() {
 /// A thin tube (R = 0.1 m mean, t = 5 mm, L = 2 m) clamped on its end face z = 0, loaded over
 /// its whole inner surface, as a cantilever. Torsion (uniform torque per length, twist
 /// averaged over the length): k_θ = 3 G J / L with J = π(r_o⁴ − r_i⁴)/2, exact for a circular
-/// tube in St Venant torsion; the load on the inner surface instead of the wall's mid-surface
-/// shears the wall through its thickness, O(t/R) = 5 %·(small) of the twist. Bending (uniform
+/// tube in St Venant torsion (the load on the inner surface instead of spread through the wall
+/// adds a through-thickness shear of the thin wall). Bending (uniform
 /// lateral load, deflection averaged over the length): δ = F L³/(20 E I) + F L/(3 κ G A)
 /// (Timoshenko beam; κ = 0.5 for a thin tube, Cowper 1966, J. Appl. Mech. 33:335; the shear
 /// term is 4 % of δ here). Tolerance 2 %: beam theory against the solid (Poisson's effect at
@@ -608,7 +608,9 @@ fn the_cache_analyses_each_distinct_section_once() {
     let b = cache.modes(&section(0.01), &STEEL, &opts, &probe).unwrap();
     assert!(std::sync::Arc::ptr_eq(&a, &b));
     assert_eq!(cache.analyses(), 1);
-    let c = cache.modes(&section(0.010001), &STEEL, &opts, &probe).unwrap();
+    let c = cache
+        .modes(&section(0.010001), &STEEL, &opts, &probe)
+        .unwrap();
     assert_eq!(cache.analyses(), 2);
     assert_ne!(a.modes[0].freq_hz, c.modes[0].freq_hz);
     assert_eq!(*a, analyse(&section(0.01), &STEEL, &opts, &probe).unwrap());

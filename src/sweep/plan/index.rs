@@ -110,7 +110,7 @@ impl Plan {
                         &files_reader(&self.files_dir, &read_fs),
                         &self.ring_cache,
                     )
-                        .map_err(|e| e.to_string()),
+                    .map_err(|e| e.to_string()),
                 ),
                 Err(e) => (
                     identity::hash_text("gearsweep-invalid", &index.to_string()),

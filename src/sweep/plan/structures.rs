@@ -115,7 +115,11 @@ mod tests {
                     [axes]\n\"ring.structure.web.thickness_mm\" = [4.0, 5.0, 6.5, 8.0]\n\
                     \"operating.sun_speed_rpm\" = [1000.0, 1200.0]\n";
         let plan = Plan::from_text("t.toml", text, dir, false, &read_fs).unwrap();
-        assert_eq!(plan.ring_cache().analyses(), 1, "the base system's structure");
+        assert_eq!(
+            plan.ring_cache().analyses(),
+            1,
+            "the base system's structure"
+        );
         assert_eq!(
             plan.ring_structures(),
             StructureCount {
@@ -126,7 +130,11 @@ mod tests {
         assert_eq!(plan.ring_cache().analyses(), 1, "counting analyses nothing");
         for g in 0..plan.total() {
             let sys = plan.resolve(g).system.unwrap();
-            assert!(sys.ring_model().as_ref().is_some_and(|m| !m.modes.is_empty()));
+            assert!(
+                sys.ring_model()
+                    .as_ref()
+                    .is_some_and(|m| !m.modes.is_empty())
+            );
         }
         assert_eq!(plan.ring_cache().analyses(), 1 + 4);
         let clone = plan.clone();
