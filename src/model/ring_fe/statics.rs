@@ -22,9 +22,9 @@
 
 use super::assemble::{self, Set};
 use super::element;
-use super::mesh::Mesh;
+use super::mesh::{self, Mesh};
 use super::section::Section;
-use super::{Elastic, FeOptions, RingFeError, eigen, element_bound, validate};
+use super::{Elastic, FeOptions, MAX_ELEMENTS, RingFeError, eigen, element_bound, validate};
 
 /// Static stiffness of the clamped body at its mesh surface.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -146,10 +146,10 @@ pub fn support_stiffness(
 ) -> Result<SupportStiffness, RingFeError> {
     validate(section, mat, opts)?;
     let bound = element_bound(section, opts);
-    if bound > super::MAX_ELEMENTS {
+    if bound > MAX_ELEMENTS {
         return Err(RingFeError::TooManyElements { elements: bound });
     }
-    let mesh = super::mesh::build(section, opts.element_size_m, opts.min_divisions);
+    let mesh = mesh::build(section, opts.element_size_m, opts.min_divisions);
     if let Some(index) = mesh.empty_clamp {
         return Err(RingFeError::ClampOffSection { index });
     }
