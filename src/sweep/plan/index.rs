@@ -104,8 +104,13 @@ impl Plan {
             Ok(raw) => match identity::run_id(&raw) {
                 Ok(id) => (
                     id,
-                    System::from_raw(raw, &map, &files_reader(&self.files_dir, &read_fs))
-                        .map_err(|e| e.to_string()),
+                    System::from_raw_cached(
+                        raw,
+                        &map,
+                        &files_reader(&self.files_dir, &read_fs),
+                        &self.ring_cache,
+                    )
+                    .map_err(|e| e.to_string()),
                 ),
                 Err(e) => (
                     identity::hash_text("gearsweep-invalid", &index.to_string()),
