@@ -13,6 +13,7 @@ use super::{Failure, SystemArgs, load_system, load_system_with, print_report, pr
 use crate::post::resonance::Convention;
 use crate::post::resonance_forces::ForcedMap;
 use crate::post::resonance_map::{self, ResonanceMap, ResonanceMapError};
+use crate::sweep::verify;
 
 /// Arguments of `resonances`.
 #[derive(Debug, clap::Args)]
@@ -31,9 +32,54 @@ pub(super) struct ResonancesArgs {
     /// Highest mesh harmonic l (1..=20).
     #[arg(long, default_value_t = 1)]
     harmonics: u32,
+    /// Check the `modal-force` predictions against the simulation: scan the sun speed around
+    /// each significant prediction at fixed torque and report the simulated peaks.
+    #[arg(long)]
+    verify: bool,
+    /// With `--verify`: half-width of the scan around each prediction, percent (`15%` or `15`).
+    #[arg(long, default_value = "15%")]
+    span: String,
+    /// With `--verify`: relative speed step of the scan, percent.
+    #[arg(long, default_value = "0.5%")]
+    step: String,
+    /// With `--verify`: the speed tolerance between a prediction and a peak, percent.
+    #[arg(long, default_value = "1%")]
+    tolerance: String,
+    /// With `--verify`: lowest predicted speed checked (rpm; default half the system's speed).
+    #[arg(long)]
+    from_rpm: Option<f64>,
+    /// With `--verify`: highest predicted speed checked (rpm; default 1.5 × the system's speed).
+    #[arg(long)]
+    to_rpm: Option<f64>,
+    /// With `--verify`: worker threads (default: all cores).
+    #[arg(long, short = 'j')]
+    threads: Option<usize>,
+}
+
+/// A percentage argument (`15%` or `15`) as a fraction.
+fn percent(flag: &str, v: &str) -> Result<f64, Failure> {
+    let t = v.trim();
+    let t = t.strip_suffix('%').unwrap_or(t).trim();
+    match t.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 && x < 100.0 => Ok(x / 100.0),
+        _ => Err(Failure::Input(format!(
+            "--{flag}: `{v}` is not a percentage in (0, 100) (e.g. `15%`)"
+        ))),
+    }
 }
 
 pub(super) fn run(a: &ResonancesArgs) -> Result<(), Failure> {
+    if a.verify {
+        return verify(a);
+    }
+    let verify_only = [
+        ("--from-rpm", a.from_rpm.is_some()),
+        ("--to-rpm", a.to_rpm.is_some()),
+        ("--threads", a.threads.is_some()),
+    ];
+    if let Some((flag, _)) = verify_only.iter().find(|f| f.1) {
+        return Err(Failure::Input(format!("{flag}: only with --verify")));
+    }
     if a.convention == "modal-force" {
         return forced(a);
     }
@@ -75,9 +121,8 @@ pub(super) fn run(a: &ResonancesArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `--convention modal-force`: the [`ForcedMap`] of the system with its (or `--ring`'s) ring
-/// model.
-fn forced(a: &ResonancesArgs) -> Result<(), Failure> {
+/// The key-path overrides of `--planets` and `--ring`.
+fn forced_sets(a: &ResonancesArgs) -> Result<Vec<(String, String)>, Failure> {
     if !(1..=20).contains(&a.harmonics) {
         return Err(Failure::Input(format!(
             "--harmonics: must be in 1..=20 (got {})",
@@ -97,6 +142,13 @@ fn forced(a: &ResonancesArgs) -> Result<(), Failure> {
             )));
         }
     }
+    Ok(sets)
+}
+
+/// `--convention modal-force`: the [`ForcedMap`] of the system with its (or `--ring`'s) ring
+/// model.
+fn forced(a: &ResonancesArgs) -> Result<(), Failure> {
+    let sets = forced_sets(a)?;
     let sys = load_system_with(&a.system.system, &sets)?;
     let caches = crate::solve::run::Caches::new();
     let map = ForcedMap::new(&sys, a.harmonics, &caches)
@@ -108,6 +160,57 @@ fn forced(a: &ResonancesArgs) -> Result<(), Failure> {
         return print_report(&map);
     }
     print_text(&map);
+    Ok(())
+}
+
+/// `--verify`: the significant `modal-force` predictions against simulated speed scans at fixed
+/// torque ([`verify::verify`]).
+fn verify(a: &ResonancesArgs) -> Result<(), Failure> {
+    if a.convention != "paper" && a.convention != "modal-force" {
+        return Err(Failure::Input(format!(
+            "--verify checks the modal-force map; --convention {} cannot be verified",
+            a.convention
+        )));
+    }
+    let mut sets = forced_sets(a)?;
+    sets.push(("operating.load".to_string(), "\"torque\"".to_string()));
+    let file = &a.system.system;
+    let sys = load_system_with(file, &sets)?;
+    let rpm = sys.operating().sun_speed_rpm;
+    let settings = verify::Settings {
+        from_rpm: a.from_rpm.unwrap_or(0.5 * rpm),
+        to_rpm: a.to_rpm.unwrap_or(1.5 * rpm),
+        span: percent("span", &a.span)?,
+        step: percent("step", &a.step)?,
+        tolerance: percent("tolerance", &a.tolerance)?,
+        harmonics: a.harmonics,
+        threads: a.threads.unwrap_or_else(|| {
+            std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+        }),
+    };
+    let read = |p: &Path| crate::sweep::plan::read_fs(p);
+    let src = verify::ScanSource {
+        system: file
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default(),
+        dir: file.parent().map(Path::to_path_buf).unwrap_or_default(),
+        read: &read,
+        sets,
+    };
+    let caches = crate::solve::run::Caches::new();
+    let v = verify::verify(&sys, &src, &settings, &caches).map_err(|e| match e {
+        verify::VerifyError::Settings(m) => Failure::Input(m),
+        verify::VerifyError::Spec(s) => Failure::from(s),
+        other => Failure::Engine(anyhow::anyhow!("{}: {other}", file.display())),
+    })?;
+    for w in sys.warnings() {
+        eprintln!("warning: {w}");
+    }
+    if a.system.json {
+        return print_report(&v);
+    }
+    print_text(&v);
     Ok(())
 }
 

@@ -5,7 +5,9 @@
 //! (`solve::coupled`, docs/RING.md §4), one row per mode.
 //!
 //! Owns: [`ModesReport::lumped`] (builds and solves the lumped model) and
-//! [`ModesReport::coupled`] (solves the coupled eigenproblem of assembled equations of motion).
+//! [`ModesReport::coupled`] (solves the coupled eigenproblem of assembled equations of motion),
+//! and [`CarrierCampbell`]: the carrier-frame modes at a list of speeds (the data of a Campbell
+//! diagram) and the crossings of the mesh harmonics with them.
 //! JSON keys: docs/CLI.md.
 
 use std::fmt;
@@ -168,6 +170,180 @@ impl ModesReport {
             k_sp_n_per_m: sys.lumped().k_sp,
             k_rp_n_per_m: sys.lumped().k_rp,
         }
+    }
+}
+
+/// One fixed-frame line of a carrier-frame mode ([`coupled::FixedLine`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LineShare {
+    /// Ring order m.
+    pub order: u32,
+    /// Frequency a fixed observer (the rim probe) sees (Hz).
+    pub frequency_hz: f64,
+    /// Share of the mode's ring kinetic energy on this line (0..=1).
+    pub share: f64,
+}
+
+/// One carrier-frame mode at one speed: a point of the Campbell diagram.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CarrierRow {
+    /// Frequency in the carrier frame (Hz).
+    pub frequency_hz: f64,
+    /// Re λ (1/s): 0 for a stable mode of the undamped gyroscopic system.
+    pub growth_per_s: f64,
+    /// Class of the rigid-body part, or `mixed` when the ring holds more than half the energy.
+    pub class: ModeClass,
+    /// Share of the kinetic energy in the ring modal coordinates (0..=1).
+    pub ring_share: f64,
+    /// Ring orders holding ≥ 1 % of the ring's share, largest first.
+    pub ring_orders: Vec<OrderShare>,
+    /// Fixed-frame lines of the ring part (share ≥ 1 %), largest first.
+    pub fixed_lines: Vec<LineShare>,
+}
+
+/// The carrier-frame modes at one sun speed.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CarrierSpeed {
+    /// Sun speed (rpm).
+    pub sun_speed_rpm: f64,
+    /// Carrier rotation frequency f_c (Hz).
+    pub carrier_hz: f64,
+    /// Mesh frequency f_mesh = z_r f_c (Hz).
+    pub mesh_hz: f64,
+    /// Elastic modes (f ≥ [`modal::RIGID_BODY_HZ`]), ascending.
+    pub modes: Vec<CarrierRow>,
+}
+
+/// A crossing of the mesh harmonic l·f_mesh with a carrier-frame mode branch: the carrier
+/// frame is time invariant, so this is where harmonic l resonates with the mode.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CarrierCrossing {
+    /// Sun speed of the crossing (rpm), interpolated linearly between the sampled speeds.
+    pub sun_speed_rpm: f64,
+    /// Mesh harmonic l.
+    pub harmonic: u32,
+    /// Branch: 1-based index of the mode in ascending carrier-frame frequency.
+    pub branch: usize,
+    /// Carrier-frame frequency at the crossing (Hz).
+    pub frequency_hz: f64,
+}
+
+/// The Campbell data of the carrier-frame analysis (`solve::coupled::carrier_modes`): the modes
+/// of the simulation's equations at mean mesh stiffness in the carrier frame, at a list of sun
+/// speeds (the carrier speed scales with the sun speed; mesh stiffness and load those of the
+/// system).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CarrierCampbell {
+    /// System name.
+    pub system: String,
+    /// Planet count N.
+    pub planets: usize,
+    /// Ring model.
+    pub ring: RingKind,
+    /// Degrees of freedom.
+    pub dof: usize,
+    /// Ring twin pairs taken into the carrier frame (unpaired ring modes stay fixed-frame
+    /// coordinates with their t = 0 coupling).
+    pub ring_twins: usize,
+    /// One entry per speed, in the order given.
+    pub speeds: Vec<CarrierSpeed>,
+}
+
+impl CarrierCampbell {
+    /// The carrier-frame modes of `sys` (its own ring model) at each of `speeds_rpm` (> 0).
+    pub fn new(sys: &System, caches: &Caches, speeds_rpm: &[f64]) -> Result<Self, SolveError> {
+        let d = crate::solve::run::equations(sys, caches)?;
+        let kin = sys.kinematics().ok_or(SolveError::NoMeshFrequency {
+            speed_rpm: sys.operating().sun_speed_rpm,
+        })?;
+        let lumped = crate::model::lumped::LumpedModel::new(sys);
+        let gyro = sys.solver().gyroscopic;
+        let built = if gyro { kin.omega_carrier } else { 0.0 };
+        let per_rpm = kin.omega_carrier / sys.operating().sun_speed_rpm;
+        let speeds = speeds_rpm
+            .iter()
+            .map(|&rpm| {
+                let omega = per_rpm * rpm;
+                let modes = coupled::carrier_modes(&d, &lumped, gyro, built, omega)?;
+                let f_c = omega / (2.0 * std::f64::consts::PI);
+                Ok(CarrierSpeed {
+                    sun_speed_rpm: rpm,
+                    carrier_hz: f_c,
+                    mesh_hz: f_c * kin.f_mesh / kin.f_carrier,
+                    modes: modes
+                        .into_iter()
+                        .filter(|m| m.frequency_hz >= modal::RIGID_BODY_HZ)
+                        .map(carrier_row)
+                        .collect(),
+                })
+            })
+            .collect::<Result<Vec<_>, ModalError>>()?;
+        Ok(Self {
+            system: sys.name().to_string(),
+            planets: sys.planets().count,
+            ring: if d.ring().is_some() {
+                RingKind::Modal
+            } else {
+                RingKind::Rigid
+            },
+            dof: d.n(),
+            ring_twins: coupled::ring_twins(&d).len(),
+            speeds,
+        })
+    }
+
+    /// Crossings of l·f_mesh, l = 1..=`harmonics`, with each mode branch between consecutive
+    /// sampled speeds (ascending speeds assumed), ascending in speed.
+    pub fn crossings(&self, harmonics: u32) -> Vec<CarrierCrossing> {
+        let mut out = Vec::new();
+        for w in self.speeds.windows(2) {
+            let (a, b) = (&w[0], &w[1]);
+            for (k, (ma, mb)) in a.modes.iter().zip(&b.modes).enumerate() {
+                for l in 1..=harmonics {
+                    let l_f = f64::from(l);
+                    let (da, db) = (
+                        l_f * a.mesh_hz - ma.frequency_hz,
+                        l_f * b.mesh_hz - mb.frequency_hz,
+                    );
+                    if da <= 0.0 && db > 0.0 {
+                        let t = da / (da - db);
+                        out.push(CarrierCrossing {
+                            sun_speed_rpm: a.sun_speed_rpm
+                                + t * (b.sun_speed_rpm - a.sun_speed_rpm),
+                            harmonic: l,
+                            branch: k + 1,
+                            frequency_hz: ma.frequency_hz
+                                + t * (mb.frequency_hz - ma.frequency_hz),
+                        });
+                    }
+                }
+            }
+        }
+        out.sort_by(|x, y| x.sun_speed_rpm.total_cmp(&y.sun_speed_rpm));
+        out
+    }
+}
+
+fn carrier_row(m: coupled::CarrierMode) -> CarrierRow {
+    CarrierRow {
+        frequency_hz: m.frequency_hz,
+        growth_per_s: m.growth_per_s,
+        class: m.class,
+        ring_share: m.ring_share,
+        ring_orders: m
+            .ring_orders
+            .iter()
+            .map(|&(order, share)| OrderShare { order, share })
+            .collect(),
+        fixed_lines: m
+            .fixed_lines
+            .iter()
+            .map(|l| LineShare {
+                order: l.order,
+                frequency_hz: l.frequency_hz,
+                share: l.share,
+            })
+            .collect(),
     }
 }
 

@@ -39,6 +39,14 @@ pub enum ValidationError {
         /// Why.
         source: RunError,
     },
+    /// A verification scan failed.
+    #[error("{what}: {source}")]
+    Verify {
+        /// Which check.
+        what: String,
+        /// Why.
+        source: crate::sweep::verify::VerifyError,
+    },
     /// A modal analysis failed.
     #[error("{what}: {source}")]
     Modal {
@@ -162,6 +170,7 @@ pub fn render() -> Result<Document, ValidationError> {
     lin_parker(&mut t)?;
     iso(&mut t);
     table4(&mut t);
+    verified(&mut t)?;
     table5(&mut t)?;
     fig8(&mut t)?;
     static_limit(&mut t)?;
@@ -500,6 +509,132 @@ fn table4(t: &mut Table) {
         );
     }
     t.text("\n");
+}
+
+/// The scans of §4.1: predictions in this sun-speed range (rpm) …
+const VERIFY_RANGE_RPM: (f64, f64) = (300.0, 7000.0);
+/// … scanned over ±this share of their speed …
+const VERIFY_SPAN: f64 = 0.03;
+/// … in geometric steps of this share (the tolerance is max(1 %, 2 steps)).
+const VERIFY_STEP: f64 = 0.005;
+
+/// §4.1: every significant modal-force prediction of the paper set at fixed torque, N = 3, 4,
+/// 5, rigid and flexible ring, against the simulated peaks around it
+/// ([`crate::sweep::verify::verify`]).
+fn verified(t: &mut Table) -> Result<(), ValidationError> {
+    use crate::sweep::verify::{self, ScanSource, Settings};
+    let (lo, hi) = VERIFY_RANGE_RPM;
+    let settings = Settings {
+        from_rpm: lo,
+        to_rpm: hi,
+        span: VERIFY_SPAN,
+        step: VERIFY_STEP,
+        tolerance: 0.01,
+        harmonics: 1,
+        threads: std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get),
+    };
+    let read = |p: &std::path::Path| -> std::io::Result<String> {
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or_default();
+        if name == "paper-l-ring.toml" {
+            return Ok(PAPER_L_RING_TOML.to_string());
+        }
+        samples::embedded(name).map_err(std::io::Error::other)
+    };
+    let mut runs = Vec::new();
+    for ring in ["rigid", "modal"] {
+        for n in [3usize, 4, 5] {
+            let sets = vec![
+                ("planets.count", n.to_string()),
+                ("ring.model", s(ring)),
+                ("planets.enforce_assembly", "false".to_string()),
+                ("operating.load", s("torque")),
+            ];
+            let sys = paper(&sets);
+            let src = ScanSource {
+                system: "paper-l-ring.toml".into(),
+                dir: "sweeps/systems".into(),
+                read: &read,
+                sets: sets.iter().map(|(k, v)| ((*k).to_string(), v.clone())).collect(),
+            };
+            let v = verify::verify(&sys, &src, &settings, &Caches::new()).map_err(|e| {
+                ValidationError::Verify {
+                    what: format!("verification, N = {n}, {ring} ring"),
+                    source: e,
+                }
+            })?;
+            runs.push(v);
+        }
+    }
+    let torque = paper(&[]).operating().sun_torque;
+    t.text(&format!(
+        "### 4.1 Predicted resonances checked against the simulation\n\n\
+         `gearsweep resonances sweeps/systems/paper-l-ring.toml --planets N --ring RING --verify \
+         --from-rpm {lo} --to-rpm {hi} --span {span}% --step {step}%` (`sweep::verify`): the \
+         modal-force map (docs/RING.md §2) at fixed torque {torque:.0} N·m, equal spacing \
+         forced for N = 4; every prediction whose response is ≥ 10 % of the largest in \
+         {lo}–{hi} rpm is simulated on a geometric speed grid of {step} % steps over ±{span} % of \
+         its speed (the sweep engine, one run per speed), and the nearest local maximum of the \
+         rim fluctuation (flexible ring) or of the mean RMS relative acceleration of the sun or \
+         ring meshes (parabolic vertex through the highest sample) must lie within 1 % of the \
+         predicted speed, or 2 steps if wider. Second table: every simulated peak of those \
+         curves that reaches 20 % of the curve's maximum over the scanned speeds must lie as \
+         close to a map row whose response is ≥ 1 % of the largest. Runs: {runs} in all.\n\n",
+        span = 100.0 * VERIFY_SPAN,
+        step = 100.0 * VERIFY_STEP,
+        runs = runs.iter().map(|v| v.runs).sum::<usize>(),
+    ));
+    t.header(&[
+        "N", "ring", "predicted (rpm)", "mode", "f (Hz)", "class", "response", "simulated peak (rpm)",
+        "curve", "difference", "source", "status",
+    ]);
+    for v in &runs {
+        for p in &v.predictions {
+            let r = &p.prediction;
+            let (peak, curve) = p.peak.as_ref().map_or(("none".into(), "–"), |k| {
+                (format!("{:.2}", k.sun_speed_rpm), k.curve)
+            });
+            t.check(
+                &[
+                    v.planets.to_string(),
+                    v.ring.to_string(),
+                    format!("{:.2}", r.sun_speed_rpm),
+                    r.mode.to_string(),
+                    format!("{:.2}", r.frequency_hz),
+                    r.class.as_str().to_string(),
+                    format!("{:.1} %", 100.0 * r.response_share),
+                    peak,
+                    curve.to_string(),
+                    p.difference.map_or("–".into(), |d| format!("{:+.2} %", 100.0 * d)),
+                    "simulation".into(),
+                ],
+                p.found,
+            );
+        }
+    }
+    t.text("\n");
+    t.header(&[
+        "N", "ring", "curve", "simulated peak (rpm)", "share of curve maximum",
+        "nearest prediction (rpm)", "its response", "source", "status",
+    ]);
+    for v in &runs {
+        for k in &v.peaks {
+            t.check(
+                &[
+                    v.planets.to_string(),
+                    v.ring.to_string(),
+                    k.peak.curve.to_string(),
+                    format!("{:.2}", k.peak.sun_speed_rpm),
+                    format!("{:.1} %", 100.0 * k.peak.share),
+                    k.nearest_rpm.map_or("none".into(), |x| format!("{x:.2}")),
+                    k.nearest_share.map_or("–".into(), |x| format!("{:.1} %", 100.0 * x)),
+                    "simulation".into(),
+                ],
+                k.matched,
+            );
+        }
+    }
+    t.text("\n");
+    Ok(())
 }
 
 /// Nodal diameters of a paper mode type ("3ND" → 3; None for nodal circles and couplings),

@@ -4,7 +4,8 @@
 //! `identity` (run ids) → `runner` (rayon pool, isolation, batches) → `store` (commit protocol,
 //! scan, quarantine, compaction) → `estimate` (what `gearsweep plan` reports: shard split,
 //! disk and wall-time estimates), with `tables` (columns and schemas), `keypath` (key-path
-//! get/set on TOML tables), `index_set` (done and failed runs as intervals), `rng` (counter-based sampling) and `progress` (terminal reporting).
+//! get/set on TOML tables), `index_set` (done and failed runs as intervals), `rng` (counter-based sampling), `progress` (terminal reporting) and `verify` (predicted
+//! resonances against simulated speed scans).
 //! Uses `model`, `solve`, `post`; nothing below uses it. See `docs/SWEEPS.md`.
 
 pub mod estimate;
@@ -18,3 +19,4 @@ pub mod runner;
 pub mod spec;
 pub mod store;
 pub mod tables;
+pub mod verify;

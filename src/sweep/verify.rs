@@ -1,0 +1,579 @@
+//! Predicted resonances checked against the simulation (`gearsweep resonances SYSTEM --verify`,
+//! the resonance table of docs/VALIDATION.md).
+//!
+//! Owns: [`verify`], [`Verification`] and its rows. The predictions are the significant rows of
+//! the modal-force map ([`ForcedMap`], docs/RING.md §2) inside a speed range (response ≥
+//! [`SIGNIFICANT_SHARE`] of the largest inside the range); around each the
+//! simulation is run on a geometric speed grid (relative step `step`, half-width `span`) by the
+//! sweep engine ([`Plan`] with a sun-speed axis, every run through [`runner::run_one`], the same
+//! isolation and metric contract as `gearsweep run`), at the system's own load law (the callers
+//! pass `operating.load = "torque"` for the fixed-torque check). Two checks:
+//!
+//! 1. every significant prediction has a simulated peak (a local maximum of the rim fluctuation
+//!    or of a mean RMS relative acceleration) within `tolerance` of its speed, or within two
+//!    speed steps if that is wider;
+//! 2. every simulated peak of those curves reaching [`PEAK_SHARE`] of the curve's maximum over
+//!    the scanned speeds is matched, with the same tolerance, by a row of the map whose
+//!    response is at least [`MATCH_SHARE`] of the largest.
+//!
+//! A peak's speed is the vertex of the parabola through the highest sample and its two
+//! neighbours (sub-step resolution on a smooth resonance curve).
+
+use std::fmt;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::model::system::System;
+use crate::post::record::{METRIC_COLUMNS, Value};
+use crate::post::resonance_forces::{ForcedMap, ForcedRow, SIGNIFICANT_SHARE};
+use crate::solve::dynamics::SolveError;
+use crate::solve::run::Caches;
+use crate::sweep::plan::{Plan, ReadFile};
+use crate::sweep::runner;
+use crate::sweep::spec::SpecError;
+
+/// A simulated peak must reach this share of its curve's maximum to need a prediction.
+pub const PEAK_SHARE: f64 = 0.2;
+
+/// A map row matches a simulated peak only if its predicted response is at least this share of
+/// the largest (rows below it are listed by the map but drive nothing visible).
+pub const MATCH_SHARE: f64 = 0.01;
+
+/// Smallest prominence of a local maximum, as a share of its height: smaller bumps are the
+/// scatter of the steady-state metrics, not resonances.
+pub const MIN_PROMINENCE: f64 = 0.02;
+
+/// The curves searched for peaks: (metric column, short name). The rim fluctuation exists for
+/// a flexible ring only.
+pub const CURVES: [(&str, &str); 3] = [
+    ("rim_fluct_p2p_m", "rim"),
+    ("rms_rel_acc_sun_mean_m_s2", "acc-sun"),
+    ("rms_rel_acc_ring_mean_m_s2", "acc-ring"),
+];
+
+/// Errors of a verification.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum VerifyError {
+    /// The predictions could not be computed.
+    #[error("resonance map: {0}")]
+    Map(#[from] SolveError),
+    /// The scan's sweep did not validate.
+    #[error(transparent)]
+    Spec(#[from] SpecError),
+    /// A scan run failed.
+    #[error("simulation at {speed_rpm} rpm: {message}")]
+    Run {
+        /// Sun speed (rpm).
+        speed_rpm: f64,
+        /// The run's error.
+        message: String,
+    },
+    /// The thread pool could not be built.
+    #[error("cannot build the thread pool: {0}")]
+    Pool(String),
+    /// Nothing to verify.
+    #[error("bad verification settings: {0}")]
+    Settings(String),
+}
+
+/// How to scan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// Lowest predicted sun speed considered (rpm).
+    pub from_rpm: f64,
+    /// Highest predicted sun speed considered (rpm).
+    pub to_rpm: f64,
+    /// Half-width of the scan around each prediction, relative (0.15 = ±15 %); clipped to the
+    /// range.
+    pub span: f64,
+    /// Relative speed step of the geometric grid (0.005 = 0.5 %).
+    pub step: f64,
+    /// Relative speed tolerance between a prediction and a peak (0.01).
+    pub tolerance: f64,
+    /// Highest mesh harmonic of the map.
+    pub harmonics: u32,
+    /// Worker threads.
+    pub threads: usize,
+}
+
+/// The system file the scan's sweep names, and how to read it.
+pub struct ScanSource<'a> {
+    /// Path of the system file relative to `dir`, as the generated sweep's `system` key.
+    pub system: String,
+    /// Folder of the system file.
+    pub dir: PathBuf,
+    /// Reads the system file and the files it names.
+    pub read: &'a ReadFile<'a>,
+    /// Key-path overrides (key, TOML value) of the `[set]` table, applied to every run.
+    pub sets: Vec<(String, String)>,
+}
+
+/// One simulated peak.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SimPeak {
+    /// Curve (`rim`, `acc-sun`, `acc-ring`).
+    pub curve: &'static str,
+    /// Interpolated peak speed (rpm).
+    pub sun_speed_rpm: f64,
+    /// Highest sample of the peak (metric unit: m or m/s²).
+    pub value: f64,
+    /// `value` as a share of the curve's maximum over the scanned speeds.
+    pub share: f64,
+}
+
+/// A significant prediction and the simulated peak nearest to it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PredictionCheck {
+    /// The prediction (a significant row of the map).
+    pub prediction: ForcedRow,
+    /// Nearest simulated peak of any curve in its scan window, if any.
+    pub peak: Option<SimPeak>,
+    /// Relative difference (peak − predicted)/predicted.
+    pub difference: Option<f64>,
+    /// Allowed |difference|: max(tolerance, 2 steps).
+    pub allowed: f64,
+    /// Whether the peak lies within `allowed`.
+    pub found: bool,
+}
+
+/// A simulated peak above [`PEAK_SHARE`] and the prediction nearest to it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PeakCheck {
+    /// The peak.
+    pub peak: SimPeak,
+    /// Speed of the nearest map row with response ≥ [`MATCH_SHARE`] (rpm), its mode and
+    /// harmonic.
+    pub nearest_rpm: Option<f64>,
+    /// Mode number of that row.
+    pub nearest_mode: Option<usize>,
+    /// Its mesh harmonic.
+    pub nearest_harmonic: Option<u32>,
+    /// Its response share.
+    pub nearest_share: Option<f64>,
+    /// Whether it lies within the tolerance.
+    pub matched: bool,
+}
+
+/// The result of a verification.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Verification {
+    /// System name.
+    pub system: String,
+    /// Planet count.
+    pub planets: usize,
+    /// `rigid` or `modal`.
+    pub ring: &'static str,
+    /// Scan settings: range (rpm), span, step, tolerance.
+    pub from_rpm: f64,
+    /// Upper end of the range (rpm).
+    pub to_rpm: f64,
+    /// Half-width of each window (relative).
+    pub span: f64,
+    /// Relative speed step.
+    pub step: f64,
+    /// Relative tolerance.
+    pub tolerance: f64,
+    /// Simulated runs.
+    pub runs: usize,
+    /// Speeds simulated (rpm), ascending.
+    pub speeds_rpm: Vec<f64>,
+    /// Each curve's values at `speeds_rpm` (curve name, values; NaN where the metric is null).
+    pub curves: Vec<(&'static str, Vec<f64>)>,
+    /// Significant predictions and their peaks.
+    pub predictions: Vec<PredictionCheck>,
+    /// Simulated peaks above [`PEAK_SHARE`] and their predictions.
+    pub peaks: Vec<PeakCheck>,
+}
+
+impl Verification {
+    /// Significant predictions found in the simulation.
+    pub fn found(&self) -> usize {
+        self.predictions.iter().filter(|p| p.found).count()
+    }
+
+    /// Simulated peaks matched by a prediction.
+    pub fn matched(&self) -> usize {
+        self.peaks.iter().filter(|p| p.matched).count()
+    }
+
+    /// Whether every prediction was found and every peak matched.
+    pub fn passed(&self) -> bool {
+        self.found() == self.predictions.len() && self.matched() == self.peaks.len()
+    }
+}
+
+/// Check the modal-force map of `sys` against the simulation of `src` (the same system; `sys`
+/// gives the predictions, `src` the runs).
+pub fn verify(
+    sys: &System,
+    src: &ScanSource<'_>,
+    s: &Settings,
+    caches: &Caches,
+) -> Result<Verification, VerifyError> {
+    check_settings(s)?;
+    let map = ForcedMap::new(sys, s.harmonics, caches)?;
+    let in_range: Vec<ForcedRow> = map
+        .resonances
+        .iter()
+        .filter(|r| (s.from_rpm..=s.to_rpm).contains(&r.sun_speed_rpm))
+        .cloned()
+        .collect();
+    // Shares and significance relative to the largest response inside the range.
+    let rmax = in_range.iter().map(|r| r.response_m).fold(0.0, f64::max);
+    let in_range: Vec<ForcedRow> = in_range
+        .into_iter()
+        .map(|mut r| {
+            r.response_share = if rmax > 0.0 { r.response_m / rmax } else { 0.0 };
+            r.significant = r.response_share >= SIGNIFICANT_SHARE;
+            r
+        })
+        .collect();
+    let share = |r: &ForcedRow| r.response_share;
+    let significant: Vec<ForcedRow> = in_range.iter().filter(|r| r.significant).cloned().collect();
+    let speeds = grid(&significant, s);
+    let curves = simulate(src, &speeds, s.threads)?;
+    let allowed = s.tolerance.max(2.0 * s.step);
+    let segments = segments(&speeds, s.step);
+    let all_peaks = peaks(&speeds, &curves, &segments);
+    let predictions = significant
+        .into_iter()
+        .map(|p| prediction_check(p, &all_peaks, s, allowed))
+        .collect();
+    let candidates: Vec<(&ForcedRow, f64)> = in_range
+        .iter()
+        .map(|r| (r, share(r)))
+        .filter(|&(_, sh)| sh >= MATCH_SHARE)
+        .collect();
+    let peaks = all_peaks
+        .into_iter()
+        .filter(|p| p.share >= PEAK_SHARE)
+        .map(|p| peak_check(p, &candidates, allowed))
+        .collect();
+    Ok(Verification {
+        system: map.system.clone(),
+        planets: map.planets,
+        ring: map.ring,
+        from_rpm: s.from_rpm,
+        to_rpm: s.to_rpm,
+        span: s.span,
+        step: s.step,
+        tolerance: s.tolerance,
+        runs: speeds.len(),
+        speeds_rpm: speeds,
+        curves,
+        predictions,
+        peaks,
+    })
+}
+
+fn check_settings(s: &Settings) -> Result<(), VerifyError> {
+    let bad = |m: String| Err(VerifyError::Settings(m));
+    if !(s.from_rpm > 0.0 && s.to_rpm > s.from_rpm && s.to_rpm.is_finite()) {
+        return bad(format!(
+            "speed range {}..{} rpm: needs 0 < from < to",
+            s.from_rpm, s.to_rpm
+        ));
+    }
+    if !(s.span > 0.0 && s.span < 1.0) {
+        return bad(format!("span {}: must lie in (0, 1)", s.span));
+    }
+    if !(s.step > 0.0 && s.step <= s.span) {
+        return bad(format!("step {}: must lie in (0, span]", s.step));
+    }
+    if !(s.tolerance > 0.0 && s.tolerance < 1.0) {
+        return bad(format!("tolerance {}: must lie in (0, 1)", s.tolerance));
+    }
+    Ok(())
+}
+
+/// The speeds of the scan: the points from_rpm·(1 + step)^k inside some prediction's window
+/// [n(1 − span), n(1 + span)] ∩ [from, to], rounded to 0.01 rpm, ascending and distinct.
+fn grid(predictions: &[ForcedRow], s: &Settings) -> Vec<f64> {
+    let ratio = 1.0 + s.step;
+    let count = ((s.to_rpm / s.from_rpm).ln() / ratio.ln()).floor() as i64;
+    let mut out: Vec<f64> = (0..=count)
+        .map(|k| s.from_rpm * ratio.powi(k as i32))
+        .filter(|&v| {
+            predictions.iter().any(|p| {
+                let n = p.sun_speed_rpm;
+                v >= n * (1.0 - s.span) && v <= n * (1.0 + s.span)
+            })
+        })
+        .map(|v| (v * 100.0).round() / 100.0)
+        .collect();
+    out.dedup();
+    out
+}
+
+/// Index ranges of `speeds` that are consecutive grid points (ratio ≤ 1 + 1.5 step): the
+/// separate windows, where peaks are looked for.
+fn segments(speeds: &[f64], step: f64) -> Vec<std::ops::Range<usize>> {
+    let mut out: Vec<std::ops::Range<usize>> = Vec::new();
+    for i in 0..speeds.len() {
+        match out.last_mut() {
+            Some(r) if speeds[i] <= speeds[i - 1] * (1.0 + 1.5 * step) => r.end = i + 1,
+            _ => out.push(i..i + 1),
+        }
+    }
+    out
+}
+
+/// Run the system of `src` at every speed of `speeds` through the sweep engine and read the
+/// [`CURVES`] metrics (NaN where null).
+fn simulate(
+    src: &ScanSource<'_>,
+    speeds: &[f64],
+    threads: usize,
+) -> Result<Vec<(&'static str, Vec<f64>)>, VerifyError> {
+    if speeds.is_empty() {
+        return Ok(CURVES.iter().map(|&(_, n)| (n, Vec::new())).collect());
+    }
+    let plan = scan_plan(src, speeds)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.max(1))
+        .build()
+        .map_err(|e| VerifyError::Pool(e.to_string()))?;
+    let caches = Caches::new();
+    let f = &crate::post::run::simulate;
+    let records: Vec<_> = pool.install(|| {
+        (0..plan.total())
+            .into_par_iter()
+            .map(|i| runner::run_one(&plan, i, 0, f, &caches))
+            .collect()
+    });
+    let cols: Vec<Option<usize>> = CURVES
+        .iter()
+        .map(|(c, _)| METRIC_COLUMNS.iter().position(|m| m.name == *c))
+        .collect();
+    let mut out: Vec<(&'static str, Vec<f64>)> =
+        CURVES.iter().map(|&(_, n)| (n, Vec::new())).collect();
+    for (rec, &v) in records.iter().zip(speeds) {
+        let o = rec.outcome.as_ref().map_err(|m| VerifyError::Run {
+            speed_rpm: v,
+            message: m.clone(),
+        })?;
+        for (c, curve) in cols.iter().zip(out.iter_mut()) {
+            let x = match c.map(|i| &o.metrics[i]) {
+                Some(Value::F64(x)) => *x,
+                _ => f64::NAN,
+            };
+            curve.1.push(x);
+        }
+    }
+    Ok(out)
+}
+
+/// The sweep of the scan: the system, its overrides and the speeds as the one axis.
+fn scan_plan(src: &ScanSource<'_>, speeds: &[f64]) -> Result<Plan, SpecError> {
+    let mut text = String::new();
+    let _ = writeln!(text, "name = \"resonance-verify\"");
+    let _ = writeln!(text, "system = {}", toml_string(&src.system));
+    let _ = writeln!(text, "[set]");
+    for (k, v) in &src.sets {
+        let _ = writeln!(text, "{} = {v}", toml_string(k));
+    }
+    let _ = writeln!(text, "[axes]");
+    let list: Vec<String> = speeds.iter().map(|v| format!("{v:.2}")).collect();
+    let _ = writeln!(
+        text,
+        "\"operating.sun_speed_rpm\" = [{}]",
+        list.join(", ")
+    );
+    Plan::from_text("resonance-verify.toml", &text, &src.dir, true, src.read)
+}
+
+fn toml_string(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}
+
+/// Interior local maxima of every curve inside each segment, prominence ≥ [`MIN_PROMINENCE`]
+/// of the height, with their share of the curve's maximum.
+fn peaks(
+    speeds: &[f64],
+    curves: &[(&'static str, Vec<f64>)],
+    segments: &[std::ops::Range<usize>],
+) -> Vec<SimPeak> {
+    let mut out = Vec::new();
+    for (name, y) in curves {
+        let ymax = y.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+        if ymax <= 0.0 {
+            continue;
+        }
+        for r in segments {
+            for i in local_maxima(&y[r.clone()]) {
+                let i = r.start + i;
+                out.push(SimPeak {
+                    curve: name,
+                    sun_speed_rpm: vertex(&speeds[i - 1..=i + 1], &y[i - 1..=i + 1]),
+                    value: y[i],
+                    share: y[i] / ymax,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Indices of the interior local maxima of `y` with prominence ≥ [`MIN_PROMINENCE`] · y_i
+/// (topographic prominence: walk each way to a higher sample or the end; the higher of the two
+/// minima on the way is the base). Non-finite samples end a walk.
+fn local_maxima(y: &[f64]) -> Vec<usize> {
+    let n = y.len();
+    let mut out = Vec::new();
+    for i in 1..n.saturating_sub(1) {
+        let h = y[i];
+        if !(h.is_finite() && h > y[i - 1] && h > y[i + 1]) {
+            continue;
+        }
+        let walk = |it: &mut dyn Iterator<Item = usize>| {
+            let mut lo = h;
+            for k in it {
+                if !y[k].is_finite() || y[k] > h {
+                    break;
+                }
+                lo = lo.min(y[k]);
+            }
+            lo
+        };
+        let left = walk(&mut (0..i).rev());
+        let right = walk(&mut (i + 1..n));
+        if h - left.max(right) >= MIN_PROMINENCE * h {
+            out.push(i);
+        }
+    }
+    out
+}
+
+/// Abscissa of the vertex of the parabola through three points (the middle one highest).
+fn vertex(x: &[f64], y: &[f64]) -> f64 {
+    let (x0, x1, x2) = (x[0], x[1], x[2]);
+    let (y0, y1, y2) = (y[0], y[1], y[2]);
+    let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
+    let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
+    let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
+    let v = -b / (2.0 * a);
+    if v.is_finite() && v >= x0 && v <= x2 {
+        v
+    } else {
+        x1
+    }
+}
+
+fn prediction_check(
+    p: ForcedRow,
+    peaks: &[SimPeak],
+    s: &Settings,
+    allowed: f64,
+) -> PredictionCheck {
+    let n = p.sun_speed_rpm;
+    let peak = peaks
+        .iter()
+        .filter(|k| (k.sun_speed_rpm - n).abs() <= s.span * n)
+        .min_by(|a, b| (a.sun_speed_rpm - n).abs().total_cmp(&(b.sun_speed_rpm - n).abs()))
+        .cloned();
+    let difference = peak.as_ref().map(|k| (k.sun_speed_rpm - n) / n);
+    PredictionCheck {
+        prediction: p,
+        found: difference.is_some_and(|d| d.abs() <= allowed),
+        peak,
+        difference,
+        allowed,
+    }
+}
+
+fn peak_check(p: SimPeak, candidates: &[(&ForcedRow, f64)], allowed: f64) -> PeakCheck {
+    let n = p.sun_speed_rpm;
+    let best = candidates.iter().min_by(|a, b| {
+        (a.0.sun_speed_rpm - n)
+            .abs()
+            .total_cmp(&(b.0.sun_speed_rpm - n).abs())
+    });
+    PeakCheck {
+        matched: best.is_some_and(|(r, _)| (r.sun_speed_rpm - n).abs() <= allowed * r.sun_speed_rpm),
+        nearest_rpm: best.map(|(r, _)| r.sun_speed_rpm),
+        nearest_mode: best.map(|(r, _)| r.mode),
+        nearest_harmonic: best.map(|(r, _)| r.harmonic),
+        nearest_share: best.map(|&(_, sh)| sh),
+        peak: p,
+    }
+}
+
+/// The text form: a heading, the predictions with their peaks, the peaks with their
+/// predictions, and the tally.
+impl fmt::Display for Verification {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{}: {} planets, {} ring; significant modal-force predictions in {}..{} rpm checked \
+             against {} simulated speeds (±{:.1} % windows, {:.2} % steps); tolerance {:.1} % or \
+             2 steps",
+            self.system,
+            self.planets,
+            self.ring,
+            self.from_rpm,
+            self.to_rpm,
+            self.runs,
+            100.0 * self.span,
+            100.0 * self.step,
+            100.0 * self.tolerance
+        )?;
+        writeln!(
+            f,
+            "{:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  found",
+            "pred rpm", "l", "mode", "class", "resp", "peak rpm", "curve", "diff"
+        )?;
+        for p in &self.predictions {
+            let r = &p.prediction;
+            let (peak, curve) = p.peak.as_ref().map_or(("–".into(), "–"), |k| {
+                (format!("{:.2}", k.sun_speed_rpm), k.curve)
+            });
+            let diff = p
+                .difference
+                .map_or("–".into(), |d| format!("{:+.2}%", 100.0 * d));
+            writeln!(
+                f,
+                "{:>10.2}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {}",
+                r.sun_speed_rpm,
+                r.harmonic,
+                r.mode,
+                r.class.as_str(),
+                100.0 * r.response_share,
+                peak,
+                curve,
+                diff,
+                if p.found { "yes" } else { "NO" }
+            )?;
+        }
+        writeln!(
+            f,
+            "simulated peaks ≥ {:.0} % of their curve's maximum:",
+            100.0 * PEAK_SHARE
+        )?;
+        for k in &self.peaks {
+            let near = k
+                .nearest_rpm
+                .map_or("none".into(), |v| format!("{v:.2} rpm (mode {})", k.nearest_mode.unwrap_or(0)));
+            writeln!(
+                f,
+                "  {:<8} {:>10.2} rpm  {:>5.1}%  nearest prediction {}  {}",
+                k.peak.curve,
+                k.peak.sun_speed_rpm,
+                100.0 * k.peak.share,
+                near,
+                if k.matched { "matched" } else { "NOT MATCHED" }
+            )?;
+        }
+        writeln!(
+            f,
+            "{}/{} predictions found, {}/{} peaks matched",
+            self.found(),
+            self.predictions.len(),
+            self.matched(),
+            self.peaks.len()
+        )
+    }
+}
