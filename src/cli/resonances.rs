@@ -10,6 +10,7 @@
 use std::path::Path;
 
 use super::{Failure, SystemArgs, load_system, load_system_with, print_report, print_text};
+use crate::post::modes::{CarrierCampbell, CarrierReport};
 use crate::post::resonance::Convention;
 use crate::post::resonance_forces::ForcedMap;
 use crate::post::resonance_map::{self, ResonanceMap, ResonanceMapError};
@@ -72,6 +73,9 @@ pub(super) fn run(a: &ResonancesArgs) -> Result<(), Failure> {
     if a.verify {
         return verify(a);
     }
+    if a.convention == "carrier-frame" {
+        return carrier(a);
+    }
     let verify_only = [
         ("--from-rpm", a.from_rpm.is_some()),
         ("--to-rpm", a.to_rpm.is_some()),
@@ -92,7 +96,8 @@ pub(super) fn run(a: &ResonancesArgs) -> Result<(), Failure> {
     }
     let convention = Convention::from_name(&a.convention).ok_or_else(|| {
         Failure::Input(format!(
-            "--convention: unknown convention `{}` (known: paper, moving-load, modal-force)",
+            "--convention: unknown convention `{}` (known: paper, moving-load, modal-force, \
+             carrier-frame)",
             a.convention
         ))
     })?;
@@ -211,6 +216,47 @@ fn verify(a: &ResonancesArgs) -> Result<(), Failure> {
         return print_report(&v);
     }
     print_text(&v);
+    Ok(())
+}
+
+/// Speeds of the carrier-frame Campbell data: this many, evenly spaced.
+const CAMPBELL_SPEEDS: usize = 101;
+
+/// `--convention carrier-frame`: the carrier-frame modes at the system's speed and the
+/// crossings of the mesh harmonics with their branches over the speed range
+/// ([`CarrierCampbell`]).
+fn carrier(a: &ResonancesArgs) -> Result<(), Failure> {
+    if a.threads.is_some() {
+        return Err(Failure::Input("--threads: only with --verify".into()));
+    }
+    let sets = forced_sets(a)?;
+    let file = &a.system.system;
+    let sys = load_system_with(file, &sets)?;
+    let rpm = sys.operating().sun_speed_rpm;
+    let (lo, hi) = (
+        a.from_rpm.unwrap_or(0.5 * rpm),
+        a.to_rpm.unwrap_or(1.5 * rpm),
+    );
+    if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+        return Err(Failure::Input(format!(
+            "--from-rpm {lo} --to-rpm {hi}: needs 0 < from < to"
+        )));
+    }
+    let mut speeds: Vec<f64> = (0..CAMPBELL_SPEEDS)
+        .map(|i| lo + (hi - lo) * i as f64 / (CAMPBELL_SPEEDS - 1) as f64)
+        .collect();
+    speeds.push(rpm);
+    let caches = crate::solve::run::Caches::new();
+    let c = CarrierCampbell::new(&sys, &caches, &speeds)
+        .map_err(|e| Failure::Engine(anyhow::anyhow!("{}: {e}", file.display())))?;
+    let report = CarrierReport::new(c, a.harmonics);
+    for w in sys.warnings() {
+        eprintln!("warning: {w}");
+    }
+    if a.system.json {
+        return print_report(&report);
+    }
+    print_text(&report);
     Ok(())
 }
 

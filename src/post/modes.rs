@@ -312,8 +312,7 @@ impl CarrierCampbell {
                                 + t * (b.sun_speed_rpm - a.sun_speed_rpm),
                             harmonic: l,
                             branch: k + 1,
-                            frequency_hz: ma.frequency_hz
-                                + t * (mb.frequency_hz - ma.frequency_hz),
+                            frequency_hz: ma.frequency_hz + t * (mb.frequency_hz - ma.frequency_hz),
                         });
                     }
                 }
@@ -321,6 +320,132 @@ impl CarrierCampbell {
         }
         out.sort_by(|x, y| x.sun_speed_rpm.total_cmp(&y.sun_speed_rpm));
         out
+    }
+}
+
+/// The carrier-frame report of `gearsweep resonances --convention carrier-frame`: the modes at
+/// the system's speed (the last speed of the Campbell data) and the crossings of the mesh
+/// harmonics with the mode branches over the other speeds.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CarrierReport {
+    /// System name.
+    pub system: String,
+    /// Planet count N.
+    pub planets: usize,
+    /// Ring model.
+    pub ring: RingKind,
+    /// Degrees of freedom.
+    pub dof: usize,
+    /// Ring twin pairs taken into the carrier frame.
+    pub ring_twins: usize,
+    /// Highest mesh harmonic of the crossings.
+    pub harmonics: u32,
+    /// The modes at the system's speed.
+    pub at_speed: CarrierSpeed,
+    /// Crossings l·f_mesh = f over the sampled range, ascending in speed.
+    pub crossings: Vec<CarrierCrossing>,
+    /// The Campbell data: the modes at each sampled speed (ascending).
+    pub campbell: Vec<CarrierSpeed>,
+}
+
+impl CarrierReport {
+    /// Split `c` (sampled speeds ascending, then the system's speed last) into the report.
+    pub fn new(mut c: CarrierCampbell, harmonics: u32) -> Self {
+        let at_speed = c.speeds.pop().unwrap_or(CarrierSpeed {
+            sun_speed_rpm: f64::NAN,
+            carrier_hz: f64::NAN,
+            mesh_hz: f64::NAN,
+            modes: Vec::new(),
+        });
+        let crossings = c.crossings(harmonics);
+        Self {
+            system: c.system,
+            planets: c.planets,
+            ring: c.ring,
+            dof: c.dof,
+            ring_twins: c.ring_twins,
+            harmonics,
+            at_speed,
+            crossings,
+            campbell: c.speeds,
+        }
+    }
+}
+
+/// The text form: heading, the modes at speed (one line each, with their leading fixed-frame
+/// lines), then the crossings.
+impl fmt::Display for CarrierReport {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = &self.at_speed;
+        writeln!(
+            f,
+            "{}: {} planets, {} ring, {} DOF ({} ring twin pairs in the carrier frame), carrier-frame \
+             modes at mean mesh stiffness, {:.2} rpm (f_c = {:.4} Hz, f_mesh = {:.2} Hz)",
+            self.system,
+            self.planets,
+            if self.ring == RingKind::Modal {
+                "modal"
+            } else {
+                "rigid"
+            },
+            self.dof,
+            self.ring_twins,
+            s.sun_speed_rpm,
+            s.carrier_hz,
+            s.mesh_hz
+        )?;
+        writeln!(
+            f,
+            "{:>4}  {:>10}  {:>9}  {:<14}  {:>6}  {:<28}  fixed-frame lines",
+            "#", "f_c (Hz)", "Re λ", "class", "ring", "ring orders"
+        )?;
+        for (i, m) in s.modes.iter().enumerate() {
+            let orders: Vec<String> = m
+                .ring_orders
+                .iter()
+                .take(3)
+                .map(|o| format!("m={} {:.1}%", o.order, 100.0 * o.share))
+                .collect();
+            let lines: Vec<String> = m
+                .fixed_lines
+                .iter()
+                .take(3)
+                .map(|l| {
+                    format!(
+                        "{:.2} Hz (m={}, {:.0}%)",
+                        l.frequency_hz,
+                        l.order,
+                        100.0 * l.share
+                    )
+                })
+                .collect();
+            writeln!(
+                f,
+                "{:>4}  {:>10.2}  {:>9.2e}  {:<14}  {:>5.1}%  {:<28}  {}",
+                i + 1,
+                m.frequency_hz,
+                m.growth_per_s,
+                m.class.as_str(),
+                100.0 * m.ring_share,
+                orders.join(", "),
+                lines.join(", ")
+            )?;
+        }
+        writeln!(
+            f,
+            "crossings l·f_mesh = f_c, l = 1..={}, {:.2}..{:.2} rpm:",
+            self.harmonics,
+            self.campbell.first().map_or(f64::NAN, |c| c.sun_speed_rpm),
+            self.campbell.last().map_or(f64::NAN, |c| c.sun_speed_rpm)
+        )?;
+        for c in &self.crossings {
+            writeln!(
+                f,
+                "{:>10.2} rpm  l = {}  branch {:>3}  {:>10.2} Hz",
+                c.sun_speed_rpm, c.harmonic, c.branch, c.frequency_hz
+            )?;
+        }
+        Ok(())
     }
 }
 

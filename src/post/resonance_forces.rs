@@ -33,8 +33,11 @@ pub const SIGNIFICANT_SHARE: f64 = 0.1;
 /// One (mode, harmonic) resonance.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ForcedRow {
-    /// Sun speed where l·f_mesh = f_mode (rpm).
+    /// Sun speed where l·f_mesh = f_mode (rpm), f_mode at the system's speed.
     pub sun_speed_rpm: f64,
+    /// Sun speed where l·f_mesh meets the mode's branch of the carrier-frame analysis
+    /// ([`carrier_speed_rpm`]): the prediction with the speed dependence of the modes (rpm).
+    pub carrier_speed_rpm: f64,
     /// Mesh harmonic l.
     pub harmonic: u32,
     /// Mode number (1-based, ascending frequency, rigid-body modes included).
@@ -94,13 +97,16 @@ impl ForcedMap {
         let k = sys.kinematics();
         // n_sun where l f_mesh = f: f_mesh ∝ n_sun.
         let per_rpm = k.map_or(f64::NAN, |k| k.f_mesh / k.f_sun / 60.0);
+        let carrier = CarrierSpeed::new(sys, &d, per_rpm);
         let mut rows: Vec<ForcedRow> = forces
             .iter()
             .filter(|f| f.force > 1e-9 * fmax)
             .map(|f| {
                 let c = &coupled[f.mode];
+                let rpm = f.frequency_hz / (f64::from(f.harmonic) * per_rpm);
                 ForcedRow {
-                    sun_speed_rpm: f.frequency_hz / (f64::from(f.harmonic) * per_rpm),
+                    sun_speed_rpm: rpm,
+                    carrier_speed_rpm: carrier.speed_rpm(f.mode, f.harmonic, rpm),
                     harmonic: f.harmonic,
                     mode: f.mode + 1,
                     multiplicity: f.multiplicity,
@@ -136,6 +142,67 @@ impl ForcedMap {
     pub fn significant(&self) -> impl Iterator<Item = &ForcedRow> {
         self.resonances.iter().filter(|r| r.significant)
     }
+}
+
+/// Fixed-point iterations of [`carrier_speed_rpm`] (the carrier-frame frequencies change by a
+/// few m f_c over a resonance's shift, so three steps converge far below a speed step).
+const CARRIER_ITERATIONS: usize = 3;
+
+/// What [`carrier_speed_rpm`] needs: the equations, the lumped speed terms and the rates.
+struct CarrierSpeed<'a> {
+    d: &'a crate::solve::dynamics::Dynamics,
+    lumped: crate::model::lumped::LumpedModel,
+    gyroscopic: bool,
+    omega_built: f64,
+    /// Carrier speed per sun rpm (rad/s per rpm).
+    omega_per_rpm: f64,
+    /// Mesh frequency per sun rpm (Hz per rpm).
+    mesh_per_rpm: f64,
+}
+
+impl<'a> CarrierSpeed<'a> {
+    fn new(sys: &System, d: &'a crate::solve::dynamics::Dynamics, mesh_per_rpm: f64) -> Self {
+        let k = sys.kinematics();
+        let gyroscopic = sys.solver().gyroscopic;
+        let omega = k.map_or(0.0, |k| k.omega_carrier);
+        Self {
+            d,
+            lumped: crate::model::lumped::LumpedModel::new(sys),
+            gyroscopic,
+            omega_built: if gyroscopic { omega } else { 0.0 },
+            omega_per_rpm: omega / sys.operating().sun_speed_rpm,
+            mesh_per_rpm,
+        }
+    }
+
+    /// [`carrier_speed_rpm`] of mode `mode` (0-based, ascending) under harmonic `l`, from `rpm`.
+    fn speed_rpm(&self, mode: usize, l: u32, rpm: f64) -> f64 {
+        carrier_speed_rpm(self, mode, l, rpm)
+    }
+}
+
+/// The sun speed n where l·f_mesh(n) equals the carrier-frame frequency f_k(n) of mode k's
+/// branch (`solve::coupled::carrier_modes`: the modes of the same equations in the carrier
+/// frame, where the contact points stand still, with the gyroscopic and rotating-frame terms at
+/// the carrier speed of n), by fixed-point iteration n ← f_k(n)/(l f_mesh per rpm) from the map's
+/// speed. Branch k is the k-th carrier-frame mode in ascending frequency (at Ω_c = 0 the two
+/// analyses coincide, ordering included). NaN if the analysis fails.
+fn carrier_speed_rpm(c: &CarrierSpeed<'_>, mode: usize, l: u32, rpm: f64) -> f64 {
+    let mut n = rpm;
+    for _ in 0..CARRIER_ITERATIONS {
+        let modes = crate::solve::coupled::carrier_modes(
+            c.d,
+            &c.lumped,
+            c.gyroscopic,
+            c.omega_built,
+            c.omega_per_rpm * n,
+        );
+        let Some(f) = modes.ok().and_then(|m| m.get(mode).map(|m| m.frequency_hz)) else {
+            return f64::NAN;
+        };
+        n = f / (f64::from(l) * c.mesh_per_rpm);
+    }
+    n
 }
 
 /// The text form: a heading line, a column header and one line per row, each ending in a

@@ -515,8 +515,10 @@ fn table4(t: &mut Table) {
 const VERIFY_RANGE_RPM: (f64, f64) = (300.0, 7000.0);
 /// … scanned over ±this share of their speed …
 const VERIFY_SPAN: f64 = 0.03;
-/// … in geometric steps of this share (the tolerance is max(1 %, 2 steps)).
+/// … in geometric steps of this share (the tolerance is max(1 %, 2 steps)), mesh harmonics
+/// 1..=this.
 const VERIFY_STEP: f64 = 0.005;
+const VERIFY_HARMONICS: u32 = 2;
 
 /// §4.1: every significant modal-force prediction of the paper set at fixed torque, N = 3, 4,
 /// 5, rigid and flexible ring, against the simulated peaks around it
@@ -530,7 +532,7 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
         span: VERIFY_SPAN,
         step: VERIFY_STEP,
         tolerance: 0.01,
-        harmonics: 1,
+        harmonics: VERIFY_HARMONICS,
         threads: std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get),
     };
     let read = |p: &std::path::Path| -> std::io::Result<String> {
@@ -554,7 +556,10 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
                 system: "paper-l-ring.toml".into(),
                 dir: "sweeps/systems".into(),
                 read: &read,
-                sets: sets.iter().map(|(k, v)| ((*k).to_string(), v.clone())).collect(),
+                sets: sets
+                    .iter()
+                    .map(|(k, v)| ((*k).to_string(), v.clone()))
+                    .collect(),
             };
             let v = verify::verify(&sys, &src, &settings, &Caches::new()).map_err(|e| {
                 ValidationError::Verify {
@@ -569,10 +574,12 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
     t.text(&format!(
         "### 4.1 Predicted resonances checked against the simulation\n\n\
          `gearsweep resonances sweeps/systems/paper-l-ring.toml --planets N --ring RING --verify \
-         --from-rpm {lo} --to-rpm {hi} --span {span}% --step {step}%` (`sweep::verify`): the \
-         modal-force map (docs/RING.md §2) at fixed torque {torque:.0} N·m, equal spacing \
+         --from-rpm {lo} --to-rpm {hi} --span {span}% --step {step}% --harmonics {VERIFY_HARMONICS}` \
+         (`sweep::verify`): the modal-force map (docs/RING.md §2) at fixed torque {torque:.0} N·m, equal spacing \
          forced for N = 4; every prediction whose response is ≥ 10 % of the largest in \
-         {lo}–{hi} rpm is simulated on a geometric speed grid of {step} % steps over ±{span} % of \
+         {lo}–{hi} rpm (mesh harmonics 1 and 2; the predicted speed is where l·f_mesh meets the \
+         mode's branch of the carrier-frame analysis, the map's t = 0 speed beside it) is \
+         simulated on a geometric speed grid of {step} % steps over ±{span} % of \
          its speed (the sweep engine, one run per speed), and the nearest local maximum of the \
          rim fluctuation (flexible ring) or of the mean RMS relative acceleration of the sun or \
          ring meshes (parabolic vertex through the highest sample) must lie within 1 % of the \
@@ -584,8 +591,20 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
         runs = runs.iter().map(|v| v.runs).sum::<usize>(),
     ));
     t.header(&[
-        "N", "ring", "predicted (rpm)", "mode", "f (Hz)", "class", "response", "simulated peak (rpm)",
-        "curve", "difference", "source", "status",
+        "N",
+        "ring",
+        "predicted (rpm)",
+        "t = 0 modes (rpm)",
+        "mode",
+        "l",
+        "f (Hz)",
+        "class",
+        "response",
+        "simulated peak (rpm)",
+        "curve",
+        "difference",
+        "source",
+        "status",
     ]);
     for v in &runs {
         for p in &v.predictions {
@@ -597,14 +616,17 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
                 &[
                     v.planets.to_string(),
                     v.ring.to_string(),
+                    format!("{:.2}", verify::predicted_rpm(r)),
                     format!("{:.2}", r.sun_speed_rpm),
                     r.mode.to_string(),
+                    r.harmonic.to_string(),
                     format!("{:.2}", r.frequency_hz),
                     r.class.as_str().to_string(),
                     format!("{:.1} %", 100.0 * r.response_share),
                     peak,
                     curve.to_string(),
-                    p.difference.map_or("–".into(), |d| format!("{:+.2} %", 100.0 * d)),
+                    p.difference
+                        .map_or("–".into(), |d| format!("{:+.2} %", 100.0 * d)),
                     "simulation".into(),
                 ],
                 p.found,
@@ -613,8 +635,15 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
     }
     t.text("\n");
     t.header(&[
-        "N", "ring", "curve", "simulated peak (rpm)", "share of curve maximum",
-        "nearest prediction (rpm)", "its response", "source", "status",
+        "N",
+        "ring",
+        "curve",
+        "simulated peak (rpm)",
+        "share of curve maximum",
+        "nearest prediction (rpm)",
+        "its response",
+        "source",
+        "status",
     ]);
     for v in &runs {
         for k in &v.peaks {
@@ -626,7 +655,8 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
                     format!("{:.2}", k.peak.sun_speed_rpm),
                     format!("{:.1} %", 100.0 * k.peak.share),
                     k.nearest_rpm.map_or("none".into(), |x| format!("{x:.2}")),
-                    k.nearest_share.map_or("–".into(), |x| format!("{:.1} %", 100.0 * x)),
+                    k.nearest_share
+                        .map_or("–".into(), |x| format!("{:.1} %", 100.0 * x)),
                     "simulation".into(),
                 ],
                 k.matched,

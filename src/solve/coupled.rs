@@ -248,7 +248,10 @@ fn gyroscopic_eigen(m: &[f64], g: &[f64], k: &[f64], n: usize) -> Result<Complex
     }
     let kt = |i: usize, j: usize| dm[i] * k[i * n + j] * dm[j];
     let gt = |i: usize, j: usize| dm[i] * g[i * n + j] * dm[j];
-    let s = ((0..n).map(|i| kt(i, i)).sum::<f64>() / n as f64).abs().sqrt().max(1.0);
+    let s = ((0..n).map(|i| kt(i, i)).sum::<f64>() / n as f64)
+        .abs()
+        .sqrt()
+        .max(1.0);
     let a = faer::Mat::<f64>::from_fn(2 * n, 2 * n, |i, j| match (i < n, j < n) {
         (true, true) => 0.0,
         (true, false) => {
@@ -434,8 +437,8 @@ mod tests {
     #[test]
     fn rigid_carrier_frame_is_the_lumped_analysis() {
         let (sys, d) = equations(&[("ring.model", "\"rigid\"")]);
-        let lumped = crate::solve::mean_modes::lumped_at_mean_stiffness(&sys, &Caches::new())
-            .unwrap();
+        let lumped =
+            crate::solve::mean_modes::lumped_at_mean_stiffness(&sys, &Caches::new()).unwrap();
         let res = modal::analyse(&lumped, 0.0).unwrap();
         let a = elastic(res.modes.iter().map(|m| m.frequency_hz));
         let omega = sys.kinematics().unwrap().omega_carrier;
@@ -461,8 +464,8 @@ mod tests {
         // Ten times the system's speed, so that m f_c is far above the tolerance.
         let omega = 10.0 * kin.omega_carrier;
         let f_c = omega / (2.0 * PI);
-        let modes = carrier_modes(&d, &LumpedModel::new(&sys), true, kin.omega_carrier, omega)
-            .unwrap();
+        let modes =
+            carrier_modes(&d, &LumpedModel::new(&sys), true, kin.omega_carrier, omega).unwrap();
         let three: Vec<&CarrierMode> = modes
             .iter()
             .filter(|m| m.ring_share > 0.95 && m.ring_orders.first().is_some_and(|o| o.0 == 3))
@@ -475,7 +478,11 @@ mod tests {
             assert!((line.frequency_hz - 645.5).abs() < 1.0, "{m:?}");
             // ... and the carrier-frame frequency is that line shifted by 3 f_c.
             let shift = (m.frequency_hz - line.frequency_hz).abs();
-            assert!((shift - 3.0 * f_c).abs() < 1.0, "{m:?}, 3 f_c = {}", 3.0 * f_c);
+            assert!(
+                (shift - 3.0 * f_c).abs() < 1.0,
+                "{m:?}, 3 f_c = {}",
+                3.0 * f_c
+            );
             assert!(m.growth_per_s.abs() < 1e-6 * m.frequency_hz);
         }
     }

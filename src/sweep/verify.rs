@@ -1,7 +1,8 @@
 //! Predicted resonances checked against the simulation (`gearsweep resonances SYSTEM --verify`,
 //! the resonance table of docs/VALIDATION.md).
 //!
-//! Owns: [`verify`], [`Verification`] and its rows. The predictions are the significant rows of
+//! Owns: [`verify`], [`Verification`] and its rows. The predicted speed of a row is its
+//! carrier-frame speed ([`ForcedRow::carrier_speed_rpm`]). The predictions are the significant rows of
 //! the modal-force map ([`ForcedMap`], docs/RING.md §2) inside a speed range (response ≥
 //! [`SIGNIFICANT_SHARE`] of the largest inside the range); around each the
 //! simulation is run on a geometric speed grid (relative step `step`, half-width `span`) by the
@@ -31,9 +32,9 @@ use crate::post::record::{METRIC_COLUMNS, Value};
 use crate::post::resonance_forces::{ForcedMap, ForcedRow, SIGNIFICANT_SHARE};
 use crate::solve::dynamics::SolveError;
 use crate::solve::run::Caches;
+use crate::source::SpecError;
 use crate::sweep::plan::{Plan, ReadFile};
 use crate::sweep::runner;
-use crate::sweep::spec::SpecError;
 
 /// A simulated peak must reach this share of its curve's maximum to need a prediction.
 pub const PEAK_SHARE: f64 = 0.2;
@@ -101,6 +102,7 @@ pub struct Settings {
 }
 
 /// The system file the scan's sweep names, and how to read it.
+#[allow(missing_debug_implementations)]
 pub struct ScanSource<'a> {
     /// Path of the system file relative to `dir`, as the generated sweep's `system` key.
     pub system: String,
@@ -219,7 +221,7 @@ pub fn verify(
     let in_range: Vec<ForcedRow> = map
         .resonances
         .iter()
-        .filter(|r| (s.from_rpm..=s.to_rpm).contains(&r.sun_speed_rpm))
+        .filter(|r| (s.from_rpm..=s.to_rpm).contains(&predicted_rpm(r)))
         .cloned()
         .collect();
     // Shares and significance relative to the largest response inside the range.
@@ -290,6 +292,16 @@ fn check_settings(s: &Settings) -> Result<(), VerifyError> {
     Ok(())
 }
 
+/// The predicted speed of a map row: its carrier-frame speed (the speed dependence of the
+/// modes included), or the map's speed where that analysis failed.
+pub fn predicted_rpm(r: &ForcedRow) -> f64 {
+    if r.carrier_speed_rpm.is_finite() {
+        r.carrier_speed_rpm
+    } else {
+        r.sun_speed_rpm
+    }
+}
+
 /// The speeds of the scan: the points from_rpm·(1 + step)^k inside some prediction's window
 /// [n(1 − span), n(1 + span)] ∩ [from, to], rounded to 0.01 rpm, ascending and distinct.
 fn grid(predictions: &[ForcedRow], s: &Settings) -> Vec<f64> {
@@ -299,7 +311,7 @@ fn grid(predictions: &[ForcedRow], s: &Settings) -> Vec<f64> {
         .map(|k| s.from_rpm * ratio.powi(k as i32))
         .filter(|&v| {
             predictions.iter().any(|p| {
-                let n = p.sun_speed_rpm;
+                let n = predicted_rpm(p);
                 v >= n * (1.0 - s.span) && v <= n * (1.0 + s.span)
             })
         })
@@ -378,11 +390,7 @@ fn scan_plan(src: &ScanSource<'_>, speeds: &[f64]) -> Result<Plan, SpecError> {
     }
     let _ = writeln!(text, "[axes]");
     let list: Vec<String> = speeds.iter().map(|v| format!("{v:.2}")).collect();
-    let _ = writeln!(
-        text,
-        "\"operating.sun_speed_rpm\" = [{}]",
-        list.join(", ")
-    );
+    let _ = writeln!(text, "\"operating.sun_speed_rpm\" = [{}]", list.join(", "));
     Plan::from_text("resonance-verify.toml", &text, &src.dir, true, src.read)
 }
 
@@ -399,7 +407,11 @@ fn peaks(
 ) -> Vec<SimPeak> {
     let mut out = Vec::new();
     for (name, y) in curves {
-        let ymax = y.iter().copied().filter(|v| v.is_finite()).fold(0.0, f64::max);
+        let ymax = y
+            .iter()
+            .copied()
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max);
         if ymax <= 0.0 {
             continue;
         }
@@ -469,11 +481,15 @@ fn prediction_check(
     s: &Settings,
     allowed: f64,
 ) -> PredictionCheck {
-    let n = p.sun_speed_rpm;
+    let n = predicted_rpm(&p);
     let peak = peaks
         .iter()
         .filter(|k| (k.sun_speed_rpm - n).abs() <= s.span * n)
-        .min_by(|a, b| (a.sun_speed_rpm - n).abs().total_cmp(&(b.sun_speed_rpm - n).abs()))
+        .min_by(|a, b| {
+            (a.sun_speed_rpm - n)
+                .abs()
+                .total_cmp(&(b.sun_speed_rpm - n).abs())
+        })
         .cloned();
     let difference = peak.as_ref().map(|k| (k.sun_speed_rpm - n) / n);
     PredictionCheck {
@@ -488,13 +504,14 @@ fn prediction_check(
 fn peak_check(p: SimPeak, candidates: &[(&ForcedRow, f64)], allowed: f64) -> PeakCheck {
     let n = p.sun_speed_rpm;
     let best = candidates.iter().min_by(|a, b| {
-        (a.0.sun_speed_rpm - n)
+        (predicted_rpm(a.0) - n)
             .abs()
-            .total_cmp(&(b.0.sun_speed_rpm - n).abs())
+            .total_cmp(&(predicted_rpm(b.0) - n).abs())
     });
     PeakCheck {
-        matched: best.is_some_and(|(r, _)| (r.sun_speed_rpm - n).abs() <= allowed * r.sun_speed_rpm),
-        nearest_rpm: best.map(|(r, _)| r.sun_speed_rpm),
+        matched: best
+            .is_some_and(|(r, _)| (predicted_rpm(r) - n).abs() <= allowed * predicted_rpm(r)),
+        nearest_rpm: best.map(|(r, _)| predicted_rpm(r)),
         nearest_mode: best.map(|(r, _)| r.mode),
         nearest_harmonic: best.map(|(r, _)| r.harmonic),
         nearest_share: best.map(|&(_, sh)| sh),
@@ -537,7 +554,7 @@ impl fmt::Display for Verification {
             writeln!(
                 f,
                 "{:>10.2}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {}",
-                r.sun_speed_rpm,
+                predicted_rpm(r),
                 r.harmonic,
                 r.mode,
                 r.class.as_str(),
@@ -554,9 +571,9 @@ impl fmt::Display for Verification {
             100.0 * PEAK_SHARE
         )?;
         for k in &self.peaks {
-            let near = k
-                .nearest_rpm
-                .map_or("none".into(), |v| format!("{v:.2} rpm (mode {})", k.nearest_mode.unwrap_or(0)));
+            let near = k.nearest_rpm.map_or("none".into(), |v| {
+                format!("{v:.2} rpm (mode {})", k.nearest_mode.unwrap_or(0))
+            });
             writeln!(
                 f,
                 "  {:<8} {:>10.2} rpm  {:>5.1}%  nearest prediction {}  {}",

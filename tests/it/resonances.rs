@@ -384,3 +384,126 @@ fn ignored_lumped_mesh_stiffness_is_an_input_error() {
         String::from_utf8_lossy(&ok.stderr)
     );
 }
+
+/// `--verify`, cut down to N = 3, flexible ring, 700–1400 rpm, mesh harmonics 1 and 2: every
+/// significant prediction (response ≥ 10 % of the largest in the range) has a simulated peak
+/// within 1 % of its carrier-frame speed (docs/VALIDATION.md §4.1 is the full table), and the
+/// rim-fluctuation peaks near 780 and 1310 rpm are predicted and matched. The runs are real
+/// (one simulation per speed through the sweep engine), so the curves hold measured values.
+#[test]
+fn verify_finds_the_n3_flexible_rim_peaks() {
+    let p = system("paper-l-ring.toml");
+    let v = run_json(&[
+        "resonances",
+        p.to_str().unwrap(),
+        "--planets",
+        "3",
+        "--ring",
+        "modal",
+        "--verify",
+        "--from-rpm",
+        "700",
+        "--to-rpm",
+        "1400",
+        "--span",
+        "15%",
+        "--harmonics",
+        "2",
+        "-j",
+        "2",
+        "--json",
+    ]);
+    let speeds = v["speeds_rpm"].as_array().unwrap();
+    assert_eq!(v["runs"].as_u64().unwrap() as usize, speeds.len());
+    let rim = v["curves"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|c| c[0] == "rim")
+        .unwrap();
+    assert!(
+        rim[1]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|x| x.as_f64().unwrap() > 0.0)
+    );
+    let predictions = v["predictions"].as_array().unwrap();
+    assert!(predictions.len() >= 2, "{predictions:?}");
+    for p in predictions {
+        assert_eq!(p["found"], true, "{p}");
+        assert!(p["difference"].as_f64().unwrap().abs() <= 0.01, "{p}");
+    }
+    let peaks = v["peaks"].as_array().unwrap();
+    for want in [780.0, 1310.0] {
+        let near = |x: f64| (x - want).abs() <= 0.01 * want;
+        assert!(
+            predictions
+                .iter()
+                .any(|p| near(p["prediction"]["carrier_speed_rpm"].as_f64().unwrap())),
+            "no prediction near {want} rpm"
+        );
+        let peak = peaks
+            .iter()
+            .find(|k| {
+                k["peak"]["curve"] == "rim" && near(k["peak"]["sun_speed_rpm"].as_f64().unwrap())
+            })
+            .unwrap_or_else(|| panic!("no rim peak near {want} rpm: {peaks:?}"));
+        assert_eq!(peak["matched"], true, "{peak}");
+    }
+}
+
+/// Bad `--verify` settings are input errors (exit 2) naming the flag, before any run.
+#[test]
+fn verify_settings_are_checked() {
+    let p = system("paper-l-ring.toml");
+    for (flag, value) in [("--span", "0%"), ("--step", "abc"), ("--tolerance", "150%")] {
+        let out = run(&["resonances", p.to_str().unwrap(), "--verify", flag, value]);
+        assert_eq!(out.status.code(), Some(2), "{flag} {value}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&flag[2..]), "{err}");
+    }
+    let out = run(&["resonances", p.to_str().unwrap(), "--from-rpm", "700"]);
+    assert_eq!(out.status.code(), Some(2));
+}
+
+/// `--convention carrier-frame`: the carrier-frame modes at the system's speed and the crossings;
+/// at the system's speed the 3ND-dominated mode is seen by the fixed rim at its coupled
+/// frequency (645.5 Hz within the coupling shift) while its carrier-frame frequency differs by
+/// 3 f_c on one of its two lines.
+#[test]
+fn carrier_frame_report() {
+    let p = system("paper-l-ring.toml");
+    let v = run_json(&[
+        "resonances",
+        p.to_str().unwrap(),
+        "--planets",
+        "3",
+        "--ring",
+        "modal",
+        "--convention",
+        "carrier-frame",
+        "--json",
+    ]);
+    assert_eq!(v["ring_twins"], 8);
+    let s = &v["at_speed"];
+    let f_c = s["carrier_hz"].as_f64().unwrap();
+    let modes = s["modes"].as_array().unwrap();
+    let m3 = modes
+        .iter()
+        .find(|m| m["ring_share"].as_f64().unwrap() > 0.95 && m["ring_orders"][0]["order"] == 3)
+        .expect("a 3ND-dominated mode");
+    let f = m3["frequency_hz"].as_f64().unwrap();
+    let lines = m3["fixed_lines"].as_array().unwrap();
+    assert!(lines.iter().all(|l| {
+        let x = l["frequency_hz"].as_f64().unwrap();
+        ((x - f).abs() - 3.0 * f_c).abs() < 1e-6 * f
+    }));
+    assert!(
+        lines
+            .iter()
+            .any(|l| (l["frequency_hz"].as_f64().unwrap() - 645.5).abs() < 15.0)
+    );
+    assert_eq!(v["campbell"].as_array().unwrap().len(), 101);
+    assert!(!v["crossings"].as_array().unwrap().is_empty());
+}
