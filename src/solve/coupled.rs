@@ -412,16 +412,19 @@ mod tests {
         f.filter(|&f| f >= modal::RIGID_BODY_HZ).collect()
     }
 
-    /// At Ω_c = 0 the carrier-frame analysis is the t = 0 coupled analysis: same K, no G, so
+    /// At Ω_c = 0 the carrier-frame analysis is the t = 0 coupled analysis: the equations
+    /// built at the system's speed with their speed terms taken back out (Ω_c = 0) against the
+    /// same equations built without speed terms (`solver.gyroscopic = false`), same K, no G, so
     /// the same frequencies to the eigensolvers' round-off (a nonsymmetric solver on a balanced
     /// first-order form, ≤ 1e-12 relative expected; 1e-9 allowed), flexible and rigid ring.
     #[test]
     fn carrier_frame_at_rest_is_the_coupled_analysis() {
         for model in ["\"modal\"", "\"rigid\""] {
             let (sys, d) = equations(&[("ring.model", model)]);
+            let (_, plain) = equations(&[("ring.model", model), ("solver.gyroscopic", "false")]);
             let lumped = LumpedModel::new(&sys);
             let omega = sys.kinematics().unwrap().omega_carrier;
-            let a = elastic(analyse(&d).unwrap().iter().map(|m| m.frequency_hz));
+            let a = elastic(analyse(&plain).unwrap().iter().map(|m| m.frequency_hz));
             let c = carrier_modes(&d, &lumped, true, omega, 0.0).unwrap();
             let c = elastic(c.iter().map(|m| m.frequency_hz));
             assert_eq!(a.len(), c.len(), "{model}");
@@ -452,38 +455,57 @@ mod tests {
 
     /// A twin pair turned into the carrier frame: every ring twin of the paper set pairs
     /// (3ND … 7ND, 1ND, coupling 1), the unpaired coupling-2 mode and the m = 0 modes do not.
-    /// In the carrier frame at speed the ring-dominated modes split into lines f ± m f_c whose
-    /// dominant fixed-frame line is the ring mode's own frequency again: the moving load does
-    /// not move a fixed ring's frequency, it only changes how a turning frame sees it (within
-    /// the coupling shift of the t = 0 analysis, 1 Hz here).
+    /// With the ring uncoupled from the planets (R = T = 0) and equal twins, a pair of order m at
+    /// ω is seen in the carrier frame at exactly |ω ± m Ω_c| (a frame turning at m Ω_c), and
+    /// each of those modes has one fixed-frame line, at ω itself (to round-off, 1e-9).
     #[test]
-    fn carrier_frame_ring_modes_return_to_their_fixed_frame_frequency() {
-        let (sys, d) = equations(&[("ring.model", "\"modal\"")]);
+    fn uncoupled_twins_split_by_m_omega_and_return_to_omega() {
+        let (sys, mut d) = equations(&[("ring.model", "\"modal\"")]);
         assert_eq!(ring_twins(&d).len(), 8);
+        let n = d.n;
+        let r = d.ring.as_mut().unwrap();
+        for md in &mut r.modes {
+            md.radial = 0.0;
+            md.tangential = 0.0;
+        }
+        let first = r.first;
+        let orders: Vec<u32> = r.modes.iter().map(|m| m.order).collect();
+        let twins = ring_twins(&d);
+        for &(a, b) in &twins {
+            let (ia, ib) = (first + a, first + b);
+            d.k_lin[ib * n + ib] = d.k_lin[ia * n + ia];
+        }
         let kin = sys.kinematics().unwrap();
-        // Ten times the system's speed, so that m f_c is far above the tolerance.
         let omega = 10.0 * kin.omega_carrier;
-        let f_c = omega / (2.0 * PI);
         let modes =
             carrier_modes(&d, &LumpedModel::new(&sys), true, kin.omega_carrier, omega).unwrap();
-        let three: Vec<&CarrierMode> = modes
-            .iter()
-            .filter(|m| m.ring_share > 0.95 && m.ring_orders.first().is_some_and(|o| o.0 == 3))
-            .collect();
-        assert_eq!(three.len(), 2, "two 3ND-dominated carrier-frame modes");
-        for m in three {
-            let line = m.fixed_lines[0];
-            assert_eq!(line.order, 3);
-            assert!(line.share > 0.9, "{line:?}");
-            assert!((line.frequency_hz - 645.5).abs() < 1.0, "{m:?}");
-            // ... and the carrier-frame frequency is that line shifted by 3 f_c.
-            let shift = (m.frequency_hz - line.frequency_hz).abs();
-            assert!(
-                (shift - 3.0 * f_c).abs() < 1.0,
-                "{m:?}, 3 f_c = {}",
-                3.0 * f_c
-            );
-            assert!(m.growth_per_s.abs() < 1e-6 * m.frequency_hz);
+        for &(a, _) in &twins {
+            let ia = first + a;
+            let w = (d.k_lin[ia * n + ia] / d.mass[ia]).sqrt();
+            let f0 = w / (2.0 * PI);
+            let m = f64::from(orders[a]);
+            for want in [(w - m * omega).abs(), w + m * omega] {
+                let want = want / (2.0 * PI);
+                let got = modes
+                    .iter()
+                    .min_by(|x, y| {
+                        (x.frequency_hz - want)
+                            .abs()
+                            .total_cmp(&(y.frequency_hz - want).abs())
+                    })
+                    .unwrap();
+                assert!(
+                    (got.frequency_hz - want).abs() <= 1e-9 * want,
+                    "{got:?} vs {want}"
+                );
+                assert!(got.ring_share > 1.0 - 1e-9, "{got:?}");
+                let line = got.fixed_lines[0];
+                assert!(
+                    (line.frequency_hz - f0).abs() <= 1e-9 * f0,
+                    "{got:?} vs {f0}"
+                );
+                assert!(line.share > 1.0 - 1e-9, "{got:?}");
+            }
         }
     }
 }
