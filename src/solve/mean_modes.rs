@@ -35,7 +35,7 @@ pub fn lumped_at_mean_stiffness(
     caches: &Caches,
 ) -> Result<LumpedModel, InputError> {
     let (k_sp, k_rp) = mean_mesh_stiffness(system, caches)?;
-    let mut p = system.lumped().clone();
+    let mut p = *system.lumped();
     p.k_sp = k_sp;
     p.k_rp = k_rp;
     Ok(LumpedModel::from_params(&p, &system.planets().angles))

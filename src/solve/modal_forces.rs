@@ -60,13 +60,16 @@ fn fourier(x: &[f64], l: u32) -> (f64, f64) {
     (re / n, im / n)
 }
 
+/// A complex vector as its real and imaginary parts.
+type ComplexVector = (Vec<f64>, Vec<f64>);
+
 /// The excitation vectors F_l (real and imaginary parts), l = 1..=`harmonics`, of `d` about its
 /// static equilibrium at mean stiffness (`modes.k_mean`).
 fn excitation_vectors(
     d: &Dynamics,
     modes: &MeanModes,
     harmonics: u32,
-) -> Result<Vec<(Vec<f64>, Vec<f64>)>, SolveError> {
+) -> Result<Vec<ComplexVector>, SolveError> {
     let n = d.n();
     let x = solve_dense(&modes.k_mean, d.f_ext(), n)?;
     let mut out = vec![(vec![0.0; n], vec![0.0; n]); harmonics as usize];
