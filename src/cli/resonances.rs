@@ -4,6 +4,10 @@
 //! lumped modes, or, with `modal-force`, the map of the simulation's own modes ranked by the
 //! response the mesh excitation predicts ([`crate::post::resonance_forces::ForcedMap`]).
 //!
+//! `--convention carrier-frame` prints the carrier-frame modes and their crossings with the mesh
+//! harmonics ([`crate::post::modes::CarrierReport`]); `--verify` checks the modal-force
+//! predictions against simulated speed scans at fixed torque ([`crate::sweep::verify`]).
+//!
 //! The ring modes are those `ring.modes_file` (read relative to the system file's directory) or
 //! `ring.source = "analytic"` names, even when `ring.model = "rigid"`.
 
