@@ -130,6 +130,7 @@ fn record(g: u64, spectra: bool) -> RunRecord {
         axes: vec![toml::Value::Integer(g as i64 + 1)],
         outcome: Ok(synthetic(g, 3, spectra)),
         warnings: Vec::new(),
+        chain: None,
     }
 }
 

@@ -246,7 +246,7 @@ pub(crate) fn load_system_with(path: &Path, sets: &[(String, String)]) -> Result
 /// count must lie in 1..=runs, so no task is empty.
 pub(crate) fn load_sharded(path: &Path, shards: u64) -> Result<crate::sweep::plan::Plan, Failure> {
     let plan = crate::sweep::plan::Plan::load(path, true)?;
-    crate::sweep::plan::check_shard_count(shards, plan.total())
+    plan.check_shard_count(shards)
         .map_err(|rule| Failure::Input(format!("--shards {shards}: {rule}")))?;
     Ok(plan)
 }

@@ -9,7 +9,7 @@ use std::path::PathBuf;
 use crate::cli::sweep_run::worker_threads;
 use crate::cli::{Failure, print_json};
 use crate::sweep::estimate;
-use crate::sweep::plan::{Plan, check_shard_count};
+use crate::sweep::plan::Plan;
 use crate::sweep::runner;
 
 /// Wall time after which the calibration starts no further run (it still times at least
@@ -44,7 +44,7 @@ pub(crate) struct PlanArgs {
 pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
     let plan = Plan::load(&a.sweep, a.yes)?;
     let shards = a.shards.or(plan.output().shards).unwrap_or(1);
-    check_shard_count(shards, plan.total())
+    plan.check_shard_count(shards)
         .map_err(|rule| Failure::Input(format!("--shards {shards}: {rule}")))?;
     let threads = worker_threads(a.threads, plan.total())?;
     let cal = runner::calibrate(
@@ -52,7 +52,7 @@ pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
         a.calibrate,
         threads,
         CALIBRATION_BUDGET,
-        &crate::post::run::simulate,
+        &runner::Simulate,
     );
     let est = estimate::plan_estimate(&plan, shards, threads, &cal)
         .map_err(|e| Failure::Engine(e.into()))?;

@@ -296,8 +296,8 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
         shard,
         resume: a.resume,
     };
-    // The run function: the one line that changes when the solver lands.
-    let simulate = &crate::post::run::simulate;
+    // The run function: the solver's, which continues chains.
+    let simulate = &runner::Simulate;
     let s =
         runner::run_shard_until(&plan, &layout, opts, simulate, &reporter, &stop).map_err(|e| {
             match e {

@@ -1,8 +1,9 @@
 //! One run: solve it ([`crate::solve::run::solve`], the solver's front door) and reduce the
 //! steady window to metrics, spectra and (optionally) time series.
 //!
-//! Owns: [`simulate`], the run function the sweep engine calls, [`RunError`], and the rim
-//! statistics of a flexible-ring run.
+//! Owns: [`simulate`], the run function the sweep engine calls, and [`simulate_from`], the
+//! same from a continuation chain predecessor's end state; [`RunError`]; the rim statistics
+//! of a flexible-ring run.
 
 use std::time::Instant;
 
@@ -17,7 +18,7 @@ use crate::post::spectrum::amplitude_spectrum;
 use crate::solve::dynamics::SolveError;
 use crate::solve::inputs::InputError;
 use crate::solve::integrate::{self, Response};
-use crate::solve::run::{Caches, Solved, solve};
+use crate::solve::run::{Caches, Handover, Solved, solve_from};
 
 /// Spectra keep bins up to this multiple of the mesh frequency (and below Nyquist).
 pub const SPECTRUM_MAX_MESH_HARMONIC: f64 = 3.2;
@@ -137,8 +138,43 @@ pub fn simulate(
     opts: &OutputOptions,
     caches: &Caches,
 ) -> Result<RunOutput, RunError> {
+    simulate_from(system, opts, caches, None).map(|(o, _)| o)
+}
+
+/// What a run of a continuation chain hands on besides its output.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Continued {
+    /// Its end state ([`Handover`]), for its successor.
+    pub end: Handover,
+    /// Whether it started from the handover it was given (`false`: none was given, or it
+    /// did not fit the system and the run started on its own).
+    pub chained: bool,
+    /// Relative state change from its start to its end ([`Handover::change`]), for a chained
+    /// start.
+    pub state_change: Option<f64>,
+}
+
+/// [`simulate`] from a continuation chain predecessor's end state `from`
+/// ([`crate::solve::run::solve_from`]), returning the run's own end state with the output.
+pub fn simulate_from(
+    system: &System,
+    opts: &OutputOptions,
+    caches: &Caches,
+    from: Option<&Handover>,
+) -> Result<(RunOutput, Continued), RunError> {
     let start = Instant::now();
-    let solved = solve(system, caches)?;
+    let solved = solve_from(system, caches, from)?;
+    let end = Handover::of_end(&solved.dynamics, &solved.response);
+    let chained = solved.start.chained;
+    let state_change = match from {
+        Some(f) if chained => Some(end.change(f, &solved.dynamics)?),
+        _ => None,
+    };
+    let continued = Continued {
+        end,
+        chained,
+        state_change,
+    };
     let rim = rim_stats(&solved);
     let (resp, plan) = (&solved.response, &solved.plan);
     let kin = system
@@ -166,11 +202,14 @@ pub fn simulate(
         wall,
     );
     debug_assert_eq!(metrics.len(), METRIC_COLUMNS.len());
-    Ok(RunOutput {
-        metrics,
-        spectra,
-        timeseries,
-    })
+    Ok((
+        RunOutput {
+            metrics,
+            spectra,
+            timeseries,
+        },
+        continued,
+    ))
 }
 
 /// Amplitude spectra of planet 1's meshes (relative acceleration and force, sun and ring side)

@@ -4,6 +4,7 @@
 pub mod assemble;
 pub mod coupled;
 pub mod dynamics;
+pub mod handover;
 pub mod impact;
 pub mod inputs;
 pub mod integrate;

@@ -7,12 +7,15 @@
 //! their modes at mean stiffness ([`MeanModes`]) → the start ([`crate::solve::start`]) → the
 //! step plan ([`crate::solve::integrate::plan`]) → the integration. [`equations`] stops after
 //! the assembly (modal analyses of the coupled system), [`prepare`] before the integration,
-//! [`solve`] runs it all. `post::run::simulate` is "solve, then reduce".
+//! [`solve`] runs it all; [`prepare_from`] and [`solve_from`] are the same recipe with the
+//! start taken from a continuation chain predecessor's end state ([`Handover`]).
+//! `post::run::simulate` is "solve, then reduce".
 
 use crate::model::raw::RingModelKind;
 use crate::model::system::System;
 use crate::solve::assemble::assemble;
 use crate::solve::dynamics::{Dynamics, SolveError};
+pub use crate::solve::handover::Handover;
 pub use crate::solve::inputs::Caches;
 use crate::solve::inputs::{InputError, cycle_tables, ring_modes};
 use crate::solve::integrate::{self, Response};
@@ -58,9 +61,26 @@ pub fn equations(system: &System, caches: &Caches) -> Result<Dynamics, SolveErro
 
 /// The equations of `system`, their modes at mean stiffness, the start and the time grid.
 pub fn prepare(system: &System, caches: &Caches) -> Result<Prepared, SolveError> {
+    prepare_from(system, caches, None)
+}
+
+/// [`prepare`], starting from a continuation chain predecessor's end state `from` when it
+/// fits the system ([`Handover::start`]; the start is then marked
+/// [`StartPlan::chained`] and the transient may end early, [`integrate::Settle`]); else as
+/// [`prepare`].
+pub fn prepare_from(
+    system: &System,
+    caches: &Caches,
+    from: Option<&Handover>,
+) -> Result<Prepared, SolveError> {
     let dynamics = equations(system, caches)?;
     let modes = MeanModes::of(&dynamics)?;
-    let start = start::start_plan(&dynamics, &modes)?;
+    let mut start = start::start_plan(&dynamics, &modes)?;
+    if let Some((q, v)) = from.and_then(|h| h.start(&dynamics)) {
+        start.q = q;
+        start.v = v;
+        start.chained = true;
+    }
     let z_r = system.gears().as_ref().map_or(1, |g| g.ring.teeth);
     let plan = integrate::plan(&dynamics, &modes, &start, system.solver(), z_r)?;
     Ok(Prepared {
@@ -73,11 +93,23 @@ pub fn prepare(system: &System, caches: &Caches) -> Result<Prepared, SolveError>
 
 /// Prepare and integrate `system`.
 pub fn solve(system: &System, caches: &Caches) -> Result<Solved, SolveError> {
-    let p = prepare(system, caches)?;
+    solve_from(system, caches, None)
+}
+
+/// Prepare (from `from`, [`prepare_from`]) and integrate `system`. The plan returned holds
+/// the transient the integration took ([`Response::transient_steps`]).
+pub fn solve_from(
+    system: &System,
+    caches: &Caches,
+    from: Option<&Handover>,
+) -> Result<Solved, SolveError> {
+    let p = prepare_from(system, caches, from)?;
     let response = integrate::integrate(&p.dynamics, &p.start, &p.plan, system.solver().scheme)?;
+    let mut plan = p.plan;
+    plan.transient_steps = response.transient_steps;
     Ok(Solved {
         response,
-        plan: p.plan,
+        plan,
         dynamics: p.dynamics,
         start: p.start,
     })

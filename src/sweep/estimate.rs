@@ -65,6 +65,19 @@ pub struct CalibrationSummary {
     pub threads: usize,
 }
 
+/// The continuation chains of a chained plan.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ChainSummary {
+    /// Key path of the continuation axis.
+    pub axis: String,
+    /// Chain directions (`up`, `down`).
+    pub directions: Vec<&'static str>,
+    /// Number of chains (each its own line of the other axes and direction).
+    pub chains: u64,
+    /// Runs per chain (sequential; chains run in parallel and go to shards whole).
+    pub runs_per_chain: u64,
+}
+
 /// The estimates; each `None` without calibration runs.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Estimate {
@@ -92,6 +105,9 @@ pub struct PlanEstimate {
     pub batch_size: u64,
     /// Parts of the finished dataset's runs table, ⌈total / batch size⌉.
     pub parts: u64,
+    /// The continuation chains (absent for a plan without `[continuation]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub chains: Option<ChainSummary>,
     /// The shard split.
     pub shards: Vec<ShardSummary>,
     /// The calibration runs.
@@ -110,7 +126,9 @@ pub fn plan_estimate(
 ) -> Result<PlanEstimate, EstimateError> {
     let recs: Vec<&RunRecord> = cal.iter().map(|(r, _)| r).collect();
     let secs: Vec<f64> = cal.iter().map(|(_, d)| d.as_secs_f64()).collect();
-    let wall = runner::wall_estimate(&secs, plan.total(), threads);
+    // Runs of one chain are sequential: at most one thread per chain is busy.
+    let busy = threads.min(usize::try_from(plan.chains()).unwrap_or(usize::MAX));
+    let wall = runner::wall_estimate(&secs, plan.total(), busy.max(1));
     let parts = plan.total().div_ceil(plan.output().batch_size);
     let disk = disk_bytes(&Schemas::of(plan), &recs, plan.total(), parts)?;
     let failed = cal
@@ -133,6 +151,12 @@ pub fn plan_estimate(
         total_runs: plan.total(),
         batch_size: plan.output().batch_size,
         parts,
+        chains: plan.chain().map(|c| ChainSummary {
+            axis: c.key.clone(),
+            directions: c.directions.iter().map(|d| d.as_str()).collect(),
+            chains: plan.chains(),
+            runs_per_chain: c.len(),
+        }),
         shards: (0..shards)
             .map(|i| {
                 let r = plan.shard_range(i, shards);
@@ -213,11 +237,23 @@ impl fmt::Display for PlanEstimate {
             "parts: {} of ≤ {} runs per shard-batch",
             self.parts, self.batch_size
         )?;
-        writeln!(f, "shards: {}", self.shards.len())?;
-        for s in self.shards.iter().take(SHARDS_SHOWN) {
+        if let Some(c) = &self.chains {
             writeln!(
                 f,
-                "  shard {}: runs [{}, {}) = {}",
+                "continuation: {} chains of {} runs along {} ({}); a chain's runs run in order, chains in parallel, whole chains per shard",
+                c.chains,
+                c.runs_per_chain,
+                c.axis,
+                c.directions.join(" + ")
+            )?;
+        }
+        writeln!(f, "shards: {}", self.shards.len())?;
+        let per_chain = self.chains.as_ref().map(|c| c.runs_per_chain);
+        for s in self.shards.iter().take(SHARDS_SHOWN) {
+            let chains = per_chain.map_or(String::new(), |l| format!(" ({} chains)", s.runs / l));
+            writeln!(
+                f,
+                "  shard {}: runs [{}, {}) = {}{chains}",
                 s.shard, s.start, s.end, s.runs
             )?;
         }
@@ -275,6 +311,7 @@ mod tests {
             axes: vec![toml::Value::Integer(100 * (g as i64 + 1))],
             outcome: Err::<RunOutput, _>("diverged".into()),
             warnings: Vec::new(),
+            chain: None,
         };
         (rec, Duration::from_secs_f64(secs))
     }

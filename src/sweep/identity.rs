@@ -104,6 +104,17 @@ pub fn run_id(raw: &RawSystem) -> Result<String, CanonError> {
     Ok(run_id_of_canonical(&canonical_json(raw)?))
 }
 
+/// The run id of a chained run: its physics id `physics` ([`run_id`]) with the direction, the
+/// position in the chain and the continuation axis's values in the hash (`path`), so an
+/// up-run and a down-run at the same parameters are two runs, and a run reached along
+/// another path is another run.
+pub fn chained_run_id(physics: &str, direction: &str, position: u64, path: &str) -> String {
+    hash_text(
+        "gearsweep-chain-run",
+        &format!("{physics}\0{direction}\0{position}\0{path}"),
+    )
+}
+
 /// Hex blake3 of an arbitrary canonical text with a domain label (spec hashes).
 pub fn hash_text(domain: &str, text: &str) -> String {
     let mut h = blake3::Hasher::new();

@@ -19,10 +19,11 @@ use rayon::prelude::*;
 
 use crate::model::system::System;
 use crate::post::record::{METRIC_COLUMNS, OutputOptions, RunOutput};
-use crate::solve::run::Caches;
-use crate::sweep::plan::Plan;
+use crate::post::run::Continued;
+use crate::solve::run::{Caches, Handover};
+use crate::sweep::plan::{Plan, Resolved};
 use crate::sweep::rng;
-use crate::sweep::store::{self, Layout, RunRecord, Schemas, StoreError};
+use crate::sweep::store::{self, ChainRecord, Layout, RunRecord, Schemas, StoreError};
 
 /// What the progress reporter is told.
 pub trait Progress: Sync {
@@ -183,11 +184,81 @@ pub fn check_output(o: &RunOutput) -> Result<(), String> {
     Ok(())
 }
 
-/// Compute run `index` in isolation, with the caches `caches` the runs share.
-pub fn run_one<F, E>(plan: &Plan, index: u64, shard: u64, f: &F, caches: &Caches) -> RunRecord
+/// A run function of the engine: one run of a system, optionally from a continuation chain
+/// predecessor's end state, returning its output and (for a function that can continue a
+/// chain) what it hands on. Any `Fn(&System, &OutputOptions, &Caches) -> Result<RunOutput, E>`
+/// is one (it ignores the start state and hands nothing on, so its chained runs start on their
+/// own); [`Simulate`] is the solver's, with continuation.
+pub trait RunFn: Sync {
+    /// Run `system` from `from` (ignored by a function that cannot continue a chain).
+    fn run(
+        &self,
+        system: &System,
+        opts: &OutputOptions,
+        caches: &Caches,
+        from: Option<&Handover>,
+    ) -> Result<(RunOutput, Option<Continued>), String>;
+}
+
+impl<F, E> RunFn for F
 where
-    F: Fn(&System, &OutputOptions, &Caches) -> Result<RunOutput, E> + Sync + ?Sized,
+    F: Fn(&System, &OutputOptions, &Caches) -> Result<RunOutput, E> + Sync,
     E: std::fmt::Display,
+{
+    fn run(
+        &self,
+        system: &System,
+        opts: &OutputOptions,
+        caches: &Caches,
+        _from: Option<&Handover>,
+    ) -> Result<(RunOutput, Option<Continued>), String> {
+        self(system, opts, caches)
+            .map(|o| (o, None))
+            .map_err(|e| e.to_string())
+    }
+}
+
+/// The solver's run function ([`crate::post::run::simulate_from`]): continues chains.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Simulate;
+
+impl RunFn for Simulate {
+    fn run(
+        &self,
+        system: &System,
+        opts: &OutputOptions,
+        caches: &Caches,
+        from: Option<&Handover>,
+    ) -> Result<(RunOutput, Option<Continued>), String> {
+        crate::post::run::simulate_from(system, opts, caches, from)
+            .map(|(o, c)| (o, Some(c)))
+            .map_err(|e| e.to_string())
+    }
+}
+
+/// Compute run `index` in isolation, with the caches `caches` the runs share (a chained run
+/// as the first of its chain: see [`run_one_from`]).
+pub fn run_one<F>(plan: &Plan, index: u64, shard: u64, f: &F, caches: &Caches) -> RunRecord
+where
+    F: RunFn + ?Sized,
+{
+    run_one_from(plan, index, shard, f, caches, None).0
+}
+
+/// Compute run `index` in isolation from `from` (its chain predecessor's end state), with the
+/// caches `caches` the runs share: its record and the end state it hands to its successor
+/// (`None` for a failed run or a function that hands nothing on). A panic or an error is a
+/// failed record.
+pub fn run_one_from<F>(
+    plan: &Plan,
+    index: u64,
+    shard: u64,
+    f: &F,
+    caches: &Caches,
+    from: Option<&Handover>,
+) -> (RunRecord, Option<Handover>)
+where
+    F: RunFn + ?Sized,
 {
     let opts = OutputOptions {
         timeseries: plan.output().timeseries,
@@ -196,38 +267,52 @@ where
     let r = catch_unwind(AssertUnwindSafe(|| {
         let res = plan.resolve(index);
         let outcome = match &res.system {
-            Ok(sys) => f(sys, &opts, caches)
-                .map_err(|e| e.to_string())
-                .and_then(|o| check_output(&o).map(|()| o)),
+            Ok(sys) => f
+                .run(sys, &opts, caches, from)
+                .and_then(|(o, c)| check_output(&o).map(|()| (o, c))),
             Err(e) => Err(format!("invalid system: {e}")),
         };
         (res, outcome)
     }));
     match r {
-        Ok((res, outcome)) => RunRecord {
-            grid_index: index,
-            run_id: res.run_id,
-            shard,
-            finished_at_us: crate::sweep::store::now_us(),
-            axes: res.assignment.values,
-            outcome,
-            warnings: res
+        Ok((res, outcome)) => {
+            let mut warnings = res
                 .system
                 .as_ref()
                 .map(|s| s.warnings().to_vec())
-                .unwrap_or_default(),
-        },
+                .unwrap_or_default();
+            let (outcome, continued) = match outcome {
+                Ok((o, c)) => (Ok(o), c),
+                Err(e) => (Err(e), None),
+            };
+            let chain = chain_record(plan, &res, continued.as_ref(), &mut warnings);
+            let rec = RunRecord {
+                grid_index: index,
+                run_id: res.run_id,
+                shard,
+                finished_at_us: crate::sweep::store::now_us(),
+                axes: res.assignment.values,
+                outcome,
+                warnings,
+                chain,
+            };
+            (rec, continued.map(|c| c.end))
+        }
         Err(p) => {
             // The panic may have come from resolving; resolve again for the identity columns.
             let res = catch_unwind(AssertUnwindSafe(|| plan.resolve(index)));
-            let (run_id, axes) = match res {
-                Ok(r) => (r.run_id, r.assignment.values),
+            let (run_id, axes, chain) = match res {
+                Ok(r) => {
+                    let chain = chain_record(plan, &r, None, &mut Vec::new());
+                    (r.run_id, r.assignment.values, chain)
+                }
                 Err(_) => (
                     crate::sweep::identity::hash_text("gearsweep-panic", &index.to_string()),
                     plan.assignment(index).values,
+                    None,
                 ),
             };
-            RunRecord {
+            let rec = RunRecord {
                 grid_index: index,
                 run_id,
                 shard,
@@ -235,14 +320,44 @@ where
                 axes,
                 outcome: Err(format!("panic: {}", panic_message(p.as_ref()))),
                 warnings: Vec::new(),
-            }
+                chain,
+            };
+            (rec, None)
         }
     }
 }
 
+/// The continuation columns of a resolved run (`None` without continuation); a state change
+/// above the plan's `max_state_change` adds a warning to `warnings`.
+fn chain_record(
+    plan: &Plan,
+    res: &Resolved,
+    continued: Option<&Continued>,
+    warnings: &mut Vec<String>,
+) -> Option<ChainRecord> {
+    let pos = res.chain?;
+    let chained = continued.is_some_and(|c| c.chained);
+    let state_change = continued.and_then(|c| c.state_change);
+    let limit = plan.chain().map_or(f64::INFINITY, |c| c.max_state_change);
+    if let Some(x) = state_change.filter(|&x| x > limit) {
+        warnings.push(format!(
+            "continuation: the state changed by {x:.3} (relative) from the predecessor's end state, more than max_state_change = {limit}: the step along `{}` may be too coarse to follow the branch, or the chain jumped to another branch (docs/SWEEPS.md, \"Continuation\")",
+            plan.chain().map_or("", |c| c.key.as_str())
+        ));
+    }
+    Some(ChainRecord {
+        branch: pos.chain,
+        direction: pos.direction.as_str(),
+        position: pos.position,
+        predecessor: res.predecessor.clone().filter(|_| chained),
+        state_change,
+        end_state: continued.map(|c| c.end.to_vec()),
+    })
+}
+
 /// Run one shard of `plan` into `layout` with run function `f` to its end ([`run_shard_until`]
 /// with a stop never requested).
-pub fn run_shard<F, E>(
+pub fn run_shard<F>(
     plan: &Plan,
     layout: &Layout,
     opts: RunOptions,
@@ -250,8 +365,7 @@ pub fn run_shard<F, E>(
     progress: &dyn Progress,
 ) -> Result<Summary, EngineError>
 where
-    F: Fn(&System, &OutputOptions, &Caches) -> Result<RunOutput, E> + Sync + ?Sized,
-    E: std::fmt::Display,
+    F: RunFn + ?Sized,
 {
     run_shard_until(plan, layout, opts, f, progress, &Stop::new())
 }
@@ -260,7 +374,7 @@ where
 /// is committed, compute the rest ([`ShardWork::compute`]) until the shard's end or `stop`,
 /// write the shard's status file. After a stop every finished run is committed and
 /// [`Summary::interrupted`] says why; a rerun computes the rest.
-pub fn run_shard_until<F, E>(
+pub fn run_shard_until<F>(
     plan: &Plan,
     layout: &Layout,
     opts: RunOptions,
@@ -269,8 +383,7 @@ pub fn run_shard_until<F, E>(
     stop: &Stop,
 ) -> Result<Summary, EngineError>
 where
-    F: Fn(&System, &OutputOptions, &Caches) -> Result<RunOutput, E> + Sync + ?Sized,
-    E: std::fmt::Display,
+    F: RunFn + ?Sized,
 {
     let t0 = Instant::now();
     store::open_dataset(layout, plan, opts.shard.count, opts.resume)?;
@@ -304,6 +417,7 @@ where
         plan,
         layout,
         schemas: Schemas::of(plan),
+        parts: sc.parts.clone(),
         done: sc.done,
         range,
         shard: opts.shard.index,
@@ -327,6 +441,8 @@ struct ShardWork<'a> {
     plan: &'a Plan,
     layout: &'a Layout,
     schemas: Schemas,
+    /// The committed runs parts (where a resumed chain reads its predecessor's end state).
+    parts: Vec<store::PartInfo>,
     /// Runs committed before this invocation (skipped).
     done: store::Bits,
     /// The shard's global index range.
@@ -347,19 +463,19 @@ impl ShardWork<'_> {
     /// Compute the shard's pending runs on `threads` workers, committing each batch as soon as
     /// all its runs are in; counts into `summary`. The first commit error stops the workers and
     /// is returned.
-    fn compute<F, E>(&self, threads: usize, f: &F, summary: &mut Summary) -> Result<(), EngineError>
+    fn compute<F>(&self, threads: usize, f: &F, summary: &mut Summary) -> Result<(), EngineError>
     where
-        F: Fn(&System, &OutputOptions, &Caches) -> Result<RunOutput, E> + Sync + ?Sized,
-        E: std::fmt::Display,
+        F: RunFn + ?Sized,
     {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
             .thread_name(|i| format!("gearsweep-run-{i}"))
             .build()
             .map_err(|e| EngineError::Pool(e.to_string()))?;
-        // Workers take global indices in order from a shared counter (no pending list is
-        // materialised) and skip the done ones.
-        let next = AtomicU64::new(self.range.start);
+        // Workers take global indices (or, for a chained plan, chains) in order from a shared
+        // counter (no pending list is materialised) and skip the done ones.
+        let chain_len = self.plan.chain().map(|c| c.len());
+        let next = AtomicU64::new(chain_len.map_or(self.range.start, |l| self.range.start / l));
         let abort = AtomicBool::new(false);
         // Bounded: when runs are faster than commits, workers wait instead of piling finished
         // records up in memory (peak memory is set by the batch size and the thread count, not
@@ -374,7 +490,10 @@ impl ShardWork<'_> {
         std::thread::scope(|ts| {
             let (next, abort) = (&next, &abort);
             ts.spawn(move || {
-                pool.broadcast(|_| self.work(f, next, abort, tx.clone()));
+                pool.broadcast(|_| match chain_len {
+                    None => self.work(f, next, abort, tx.clone()),
+                    Some(len) => self.work_chains(f, len, next, abort, tx.clone()),
+                });
                 drop(tx);
             });
             for _ in 0..COMMITTERS {
@@ -392,15 +511,14 @@ impl ShardWork<'_> {
 
     /// One worker: take the next global index until the shard's end (or an abort, or a
     /// requested stop), skip the done ones, send each record to the collector.
-    fn work<F, E>(
+    fn work<F>(
         &self,
         f: &F,
         next: &AtomicU64,
         abort: &AtomicBool,
         tx: mpsc::SyncSender<RunRecord>,
     ) where
-        F: Fn(&System, &OutputOptions, &Caches) -> Result<RunOutput, E> + Sync + ?Sized,
-        E: std::fmt::Display,
+        F: RunFn + ?Sized,
     {
         loop {
             if abort.load(Ordering::Relaxed) || self.stop.requested().is_some() {
@@ -418,6 +536,59 @@ impl ShardWork<'_> {
                 break;
             }
         }
+    }
+
+    /// One worker of a chained plan: take the next chain (of `len` runs) until the shard's end
+    /// (or an abort, or a requested stop) and run its pending runs in chain order, each from
+    /// its predecessor's end state: the one just computed, or for a predecessor committed
+    /// before, the one stored with it. A run whose predecessor failed starts on its own.
+    fn work_chains<F>(
+        &self,
+        f: &F,
+        len: u64,
+        next: &AtomicU64,
+        abort: &AtomicBool,
+        tx: mpsc::SyncSender<RunRecord>,
+    ) where
+        F: RunFn + ?Sized,
+    {
+        loop {
+            let c = next.fetch_add(1, Ordering::Relaxed);
+            if c * len >= self.range.end {
+                break;
+            }
+            let mut prev: Option<Handover> = None;
+            for g in c * len..(c + 1) * len {
+                if self.done.contains(g) {
+                    prev = None;
+                    continue;
+                }
+                if abort.load(Ordering::Relaxed) || self.stop.requested().is_some() {
+                    return;
+                }
+                let from = if g == c * len {
+                    None
+                } else if self.done.contains(g - 1) {
+                    self.stored_state(g - 1)
+                } else {
+                    prev.take()
+                };
+                let (rec, end) = run_one_from(self.plan, g, self.shard, f, &self.caches, from.as_ref());
+                prev = end;
+                if tx.send(rec).is_err() {
+                    return;
+                }
+            }
+        }
+    }
+
+    /// The end state committed with run `g` (`None`: failed, or unreadable: the successor
+    /// then starts on its own and records no predecessor).
+    fn stored_state(&self, g: u64) -> Option<Handover> {
+        store::read_end_state(self.layout, &self.parts, g)
+            .ok()
+            .flatten()
+            .and_then(|v| Handover::from_slice(&v))
     }
 
     /// One committer: commit the batches it receives; after the first error (recorded in
@@ -577,7 +748,7 @@ pub const CALIBRATION_MIN_RUNS: usize = 3;
 /// `budget` has passed and [`CALIBRATION_MIN_RUNS`] are done, so the runs timed are still a
 /// random subset of the strata (an unbiased sample) when the sweep's runs are slow. Returned
 /// in index order.
-pub fn calibrate<F, E>(
+pub fn calibrate<F>(
     plan: &Plan,
     n: u64,
     threads: usize,
@@ -585,8 +756,7 @@ pub fn calibrate<F, E>(
     f: &F,
 ) -> Vec<(RunRecord, Duration)>
 where
-    F: Fn(&System, &OutputOptions, &Caches) -> Result<RunOutput, E> + Sync + ?Sized,
-    E: std::fmt::Display,
+    F: RunFn + ?Sized,
 {
     let mut idx = calibration_indices(plan, n);
     // Fisher–Yates with the seeded draws (Knuth, TAOCP vol. 2, 3.4.2 Algorithm P).

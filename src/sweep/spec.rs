@@ -50,9 +50,30 @@ pub struct RawSweep {
     /// Seeded random sampling (tolerance studies); the samples act as the last (fastest) axis.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub random: Option<RawRandom>,
+    /// Continuation along one grid axis: runs along a line of that axis form chains, each
+    /// run starting from its predecessor's end state (docs/SWEEPS.md, "Continuation").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continuation: Option<RawContinuation>,
     /// Output and execution options.
     #[serde(default)]
     pub output: RawOutput,
+}
+
+/// `[continuation]`: which grid axis the chains follow, in which direction, and when a step is
+/// reported as too coarse.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RawContinuation {
+    /// Key path of a numeric `[axes]` axis with at least two values, typically
+    /// `"operating.sun_speed_rpm"`.
+    pub axis: String,
+    /// `"up"` (ascending values), `"down"` (descending) or `"both"` (one chain each way: twice
+    /// the runs).
+    pub direction: String,
+    /// Largest relative state change from a run's start (its predecessor's end state) to its
+    /// own end state before the run is warned about as too coarse a step (> 0). Default 0.5.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_state_change: Option<f64>,
 }
 
 /// Seeded random sampling: `samples` draws of every key in `axes`, each drawn independently

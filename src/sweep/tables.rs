@@ -141,6 +141,56 @@ pub fn runs_status() -> Vec<DocColumn> {
     ]
 }
 
+/// Continuation columns (after the status columns): where a run sits in its chain, what it
+/// started from, and the end state its successor starts from; null for a sweep without
+/// `[continuation]`.
+pub fn runs_chain() -> Vec<DocColumn> {
+    vec![
+        doc(
+            "branch",
+            "int64",
+            "1",
+            "continuation chain of the run (0-based; its runs are grid_index branch·L .. branch·L + L − 1 for L values of the continuation axis); null without [continuation]",
+            true,
+        ),
+        doc(
+            "direction",
+            "string",
+            NO_UNIT,
+            "`up` (ascending values of the continuation axis) or `down`; null without [continuation]",
+            true,
+        ),
+        doc(
+            "chain_position",
+            "int64",
+            "1",
+            "position of the run in its chain (0 = first run, started like an independent run); null without [continuation]",
+            true,
+        ),
+        doc(
+            "predecessor_run_id",
+            "string",
+            NO_UNIT,
+            "run_id of the chain predecessor whose end state this run started from; null for a first run, without [continuation], or when the predecessor failed (the run then started like an independent run)",
+            true,
+        ),
+        doc(
+            "state_change",
+            "float64",
+            "1",
+            "relative change of the carrier-frame state from the run's start (its predecessor's end state) to its own end state, ‖s_end − s_start‖ / ‖s_end − s_static‖ (docs/SWEEPS.md, \"Continuation\"); null without a predecessor state",
+            true,
+        ),
+        doc(
+            "end_state",
+            "list<float64>",
+            "m | m/rad",
+            "end state the successor starts from: carrier-frame displacements q (m; ring modes rotated back to the carrier position of t = 0) then their derivatives per mesh phase dq/dθ (m/rad, θ = 2π f_mesh t), at an integer number of mesh cycles; null without [continuation] or for a failed run",
+            true,
+        ),
+    ]
+}
+
 /// Columns of the spectra or time-series table: the shared identity and channel columns, then
 /// the table's three list columns; each (name, type, unit, meaning), none nullable.
 pub fn channel_columns(kind: TableKind) -> Vec<DocColumn> {
@@ -248,6 +298,7 @@ pub fn runs_columns(axes: &[AxisColumn]) -> Vec<DocColumn> {
     let mut v = runs_head();
     v.extend(axes.iter().map(axis_doc));
     v.extend(runs_status());
+    v.extend(runs_chain());
     v.extend(metric_docs());
     v
 }
@@ -309,7 +360,7 @@ pub fn table_schema_json(kind: TableKind) -> String {
             "$id": format!("https://gearsweep.invalid/schemas/runs.v{TABLE_SCHEMA_VERSION}.json"),
             "table": "runs",
             "version": TABLE_SCHEMA_VERSION,
-            "description": "One row per run of a sweep (OUT/runs/part-*.parquet). Columns in this order: the head columns, one column per varied key, the status columns, the metric columns. Parquet, ZSTD, signed integers; footer key-value metadata gearsweep.schema_version, gearsweep.spec_hash, gearsweep.engine_version, gearsweep.units (JSON map column -> unit); every Arrow field carries its unit as field metadata `unit` (`1` dimensionless, `-` not a quantity). Column names of quantities end in their unit (`_m`, `_n`, `_hz`, `_s`, `_nm` for N m, `_m_s2` for m/s^2, `_rpm`, ...).",
+            "description": "One row per run of a sweep (OUT/runs/part-*.parquet). Columns in this order: the head columns, one column per varied key, the status columns, the continuation columns, the metric columns. Parquet, ZSTD, signed integers; footer key-value metadata gearsweep.schema_version, gearsweep.spec_hash, gearsweep.engine_version, gearsweep.units (JSON map column -> unit); every Arrow field carries its unit as field metadata `unit` (`1` dimensionless, `-` not a quantity). Column names of quantities end in their unit (`_m`, `_n`, `_hz`, `_s`, `_nm` for N m, `_m_s2` for m/s^2, `_rpm`, ...).",
             "head": runs_head().iter().map(col_json).collect::<Vec<_>>(),
             "axes": {
                 "name": "<system key path with `.` replaced by `__` and `[i]` by `__i`>, e.g. operating__sun_speed_rpm",
@@ -319,6 +370,7 @@ pub fn table_schema_json(kind: TableKind) -> String {
                 "description": "value of the varied system parameter in this run"
             },
             "status": runs_status().iter().map(col_json).collect::<Vec<_>>(),
+            "continuation": runs_chain().iter().map(col_json).collect::<Vec<_>>(),
             "metrics": metric_docs().iter().map(col_json).collect::<Vec<_>>(),
         }),
         k => serde_json::json!({

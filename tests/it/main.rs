@@ -2,6 +2,7 @@
 //! One test binary (faster to build and link than one per file); each module covers one
 //! command.
 
+mod chain;
 mod common;
 mod hostile;
 mod info;

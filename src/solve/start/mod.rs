@@ -113,6 +113,12 @@ pub use mean_state::TWIN_SPLIT;
 pub use picard::{PICARD_CONTRACTION, PICARD_PRUNE, PICARD_STEPS};
 pub use transient::{ModeTransient, transient_time};
 
+/// The rotation generator of the flexible ring's twin modes (`mean_state.rs`), for the
+/// handover of a continuation chain (`solve::handover`).
+pub(in crate::solve) fn ring_rotation(d: &Dynamics) -> Option<Vec<(usize, usize, f64)>> {
+    mean_state::rotation_generator(d)
+}
+
 // The tests reach the contact bound and the rotation generator through `super::*`.
 #[cfg(test)]
 use {contact::lowest_deflection, mean_state::rotation_generator};
@@ -146,6 +152,10 @@ pub struct StartPlan {
     /// the static equilibrium at rest would leave (the size of the dynamic response the
     /// transient criterion is relative to).
     pub scale: [f64; 3],
+    /// `true`: `q`, `v` are a continuation chain predecessor's end state
+    /// (`solve::handover`); `periodic`, `picard_steps` and `modes` then describe the start
+    /// the run would have had on its own, whose transient caps this one's.
+    pub chained: bool,
 }
 
 /// The start of the integration and the free vibration it leaves, mode by mode (the method is
@@ -193,6 +203,7 @@ pub fn start_plan(d: &Dynamics, mm: &MeanModes) -> Result<StartPlan, SolveError>
             picard_steps: left.steps,
             modes: left.periodic,
             scale: left.scale,
+            chained: false,
         }
     } else {
         StartPlan {
@@ -203,6 +214,7 @@ pub fn start_plan(d: &Dynamics, mm: &MeanModes) -> Result<StartPlan, SolveError>
             picard_steps: 0,
             modes: left.rest,
             scale: left.scale,
+            chained: false,
         }
     })
 }

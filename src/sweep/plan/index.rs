@@ -26,8 +26,14 @@ pub struct Assignment {
 pub struct Resolved {
     /// The assignment.
     pub assignment: Assignment,
-    /// Content hash of the physics ([`identity::run_id`]).
+    /// Content hash of the physics ([`identity::run_id`]); for a chained run with its
+    /// direction, chain position and path ([`identity::chained_run_id`]).
     pub run_id: String,
+    /// Where the run sits in its chain (`None` without continuation).
+    pub chain: Option<crate::sweep::plan::ChainPos>,
+    /// Run id of the chain predecessor (`None` for the first run of a chain, or without
+    /// continuation).
+    pub predecessor: Option<String>,
     /// The validated system, or why it is invalid (a failed run).
     pub system: Result<System, String>,
 }
@@ -61,11 +67,7 @@ impl Plan {
             self.total
         );
         let mut values = vec![Value::Boolean(false); self.columns.len()];
-        let mut rest = index;
-        for d in self.dims.iter().rev() {
-            let n = d.len();
-            let digit = rest % n;
-            rest /= n;
+        for (d, digit) in self.dims.iter().zip(self.digits(index)) {
             match d {
                 Dim::Grid {
                     columns,
@@ -83,6 +85,29 @@ impl Plan {
             }
         }
         Assignment { index, values }
+    }
+
+    /// The digit of each dimension of run `index`: the mixed-radix decode (last digit
+    /// fastest), or for a chained plan the chain's line, direction and position
+    /// (`plan/chain.rs`).
+    fn digits(&self, index: u64) -> Vec<u64> {
+        let mut digits = vec![0; self.dims.len()];
+        let (mut rest, skip) = match (self.chain(), self.chain_of(index)) {
+            (Some(c), Some(pos)) => {
+                digits[c.dim] = c.digit(pos.direction, pos.position);
+                (pos.chain / c.directions.len() as u64, Some(c.dim))
+            }
+            _ => (index, None),
+        };
+        for (i, d) in self.dims.iter().enumerate().rev() {
+            if Some(i) == skip {
+                continue;
+            }
+            let n = d.len();
+            digits[i] = rest % n;
+            rest /= n;
+        }
+        digits
     }
 
     /// The system table of an assignment.
@@ -122,10 +147,40 @@ impl Plan {
                 )
             }
         };
+        let chain = self.chain_of(index);
+        let predecessor = chain
+            .and_then(|c| c.predecessor())
+            .map(|g| self.run_id_of(g));
         Resolved {
+            run_id: self.chained_id(index, run_id),
             assignment,
-            run_id,
+            chain,
+            predecessor,
             system,
+        }
+    }
+
+    /// The run id of run `index` without validating its system (a chain predecessor's).
+    pub fn run_id_of(&self, index: u64) -> String {
+        let table = self.table_of(&self.assignment(index));
+        let id = match raw_from_table(&table).map(|raw| identity::run_id(&raw)) {
+            Ok(Ok(id)) => id,
+            _ => identity::hash_text("gearsweep-invalid", &index.to_string()),
+        };
+        self.chained_id(index, id)
+    }
+
+    /// `physics` with the chain position of run `index` folded in (unchanged without
+    /// continuation).
+    fn chained_id(&self, index: u64, physics: String) -> String {
+        match (self.chain(), self.chain_of(index)) {
+            (Some(c), Some(p)) => identity::chained_run_id(
+                &physics,
+                p.direction.as_str(),
+                p.position,
+                &c.values_text,
+            ),
+            _ => physics,
         }
     }
 }

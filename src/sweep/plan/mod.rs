@@ -18,6 +18,7 @@
 
 mod axes;
 mod base;
+mod chain;
 mod index;
 mod shard;
 
@@ -31,6 +32,7 @@ use crate::sweep::spec::{self, RawOutput, RawSweep};
 
 pub use axes::{AxisColumn, AxisType, Dim, Dist, Values, column_name, unit_of};
 pub use base::raw_from_table;
+pub use chain::{ChainPos, ChainSpec, DEFAULT_MAX_STATE_CHANGE, Direction};
 pub use index::{Assignment, Resolved};
 pub use shard::{MAX_SHARDS, check_shard_count, shard_of, shard_range};
 
@@ -118,6 +120,7 @@ pub struct Plan {
     output: OutputSpec,
     spec_hash: String,
     files_dir: PathBuf,
+    chain: Option<ChainSpec>,
 }
 
 /// Locates errors of a sweep file.
@@ -173,8 +176,14 @@ impl Plan {
         let cx = Ctx { map };
         let base = base::base_system(&cx, &raw, dir, read)?;
         let axes = axes::build(&cx, &raw, &base.table)?;
-        let total = product_size(&cx, &raw, &axes.dims, allow_huge)?;
-        let output = output_spec(&cx, &raw.output)?;
+        let chain = raw
+            .continuation
+            .as_ref()
+            .map(|c| chain::build(&cx, c, &axes.columns, &axes.dims))
+            .transpose()?;
+        let ways = chain.as_ref().map_or(1, |c| c.directions.len() as u64);
+        let total = product_size(&cx, &raw, &axes.dims, ways, allow_huge)?;
+        let output = output_spec(&cx, &raw.output, chain.is_some())?;
         let mut plan = Self {
             name: raw.name.clone(),
             file: map.file().to_string(),
@@ -186,6 +195,7 @@ impl Plan {
             output,
             spec_hash: String::new(),
             files_dir: base.files_dir,
+            chain,
         };
         plan.spec_hash = plan
             .compute_hash()
@@ -245,6 +255,45 @@ impl Plan {
         &self.files_dir
     }
 
+    /// The continuation chains of the plan (`None`: every run independent).
+    pub fn chain(&self) -> Option<&ChainSpec> {
+        self.chain.as_ref()
+    }
+
+    /// Where run `g` sits in its chain (`None` for a plan without continuation).
+    pub fn chain_of(&self, g: u64) -> Option<ChainPos> {
+        let c = self.chain.as_ref()?;
+        let len = c.len();
+        let chain = g / len;
+        Some(ChainPos {
+            chain,
+            position: g % len,
+            len,
+            direction: c.directions[(chain % c.directions.len() as u64) as usize],
+        })
+    }
+
+    /// Number of chains (the total for a plan without continuation: every run its own).
+    pub fn chains(&self) -> u64 {
+        self.chain.as_ref().map_or(self.total, |c| self.total / c.len())
+    }
+
+    /// Check a shard count for this plan: 1 ≤ n ≤ min(chains, [`MAX_SHARDS`]) (whole chains
+    /// go to shards, so a chained sweep has at most one shard per chain). The error is the
+    /// rule.
+    pub fn check_shard_count(&self, n: u64) -> Result<(), String> {
+        match &self.chain {
+            None => check_shard_count(n, self.total),
+            Some(c) => check_shard_count(n, self.chains()).map_err(|e| {
+                format!(
+                    "{e}; whole chains go to shards and this sweep has {} chains of {} runs",
+                    self.chains(),
+                    c.len()
+                )
+            }),
+        }
+    }
+
     fn compute_hash(&self) -> Result<String, identity::CanonError> {
         let mut s = String::new();
         identity::write_canonical(&Value::Table(self.base.clone()), "system", &mut s)?;
@@ -269,6 +318,10 @@ impl Plan {
             }
             s.push('\n');
         }
+        if let Some(c) = &self.chain {
+            s.push_str(&c.hash_text());
+            s.push('\n');
+        }
         s.push_str(&format!(
             "timeseries={} decimation={} model={}",
             self.output.timeseries,
@@ -279,15 +332,17 @@ impl Plan {
     }
 }
 
-/// Number of runs: the product of the digits' radices; more than
-/// [`MAX_RUNS_WITHOUT_YES`] needs `allow_huge`, more than 2^63 is refused.
+/// Number of runs: the product of the digits' radices times `ways` (the chain directions of a
+/// continuation, else 1); more than [`MAX_RUNS_WITHOUT_YES`] needs `allow_huge`, more than
+/// 2^63 is refused.
 fn product_size(
     cx: &Ctx,
     raw: &RawSweep,
     dims: &[Dim],
+    ways: u64,
     allow_huge: bool,
 ) -> Result<u64, SpecError> {
-    let mut total: u64 = 1;
+    let mut total: u64 = ways;
     for d in dims {
         total = total.saturating_mul(d.len());
     }
@@ -307,8 +362,15 @@ fn product_size(
     Ok(total)
 }
 
-/// Validate `[output]`.
-fn output_spec(cx: &Ctx, o: &RawOutput) -> Result<OutputSpec, SpecError> {
+/// Validate `[output]`. A continuation sweep (`chained`) commits every run on its own (a kill
+/// loses at most the runs in flight): its batch size is 1.
+fn output_spec(cx: &Ctx, o: &RawOutput, chained: bool) -> Result<OutputSpec, SpecError> {
+    if chained && o.batch_size.is_some_and(|b| b != 1) {
+        return Err(cx.err(
+            "output.batch_size",
+            "a continuation sweep commits every run on its own, so a kill loses at most the runs in flight: batch_size must be 1 or absent",
+        ));
+    }
     let decimation = match o.timeseries_decimation {
         None => 1,
         Some(d) if d >= 1 => d as usize,
@@ -320,6 +382,7 @@ fn output_spec(cx: &Ctx, o: &RawOutput) -> Result<OutputSpec, SpecError> {
         }
     };
     let batch_size = match o.batch_size {
+        None if chained => 1,
         None => DEFAULT_BATCH_SIZE,
         Some(b) if (1..=1_000_000).contains(&b) => b as u64,
         Some(b) => {

@@ -25,9 +25,16 @@ pub fn check_shard_count(n: u64, total: u64) -> Result<(), String> {
 }
 
 impl Plan {
-    /// Global index range [start, end) of shard `i` of `n`: [i·T/n, (i+1)·T/n).
+    /// Global index range [start, end) of shard `i` of `n`: [i·T/n, (i+1)·T/n); for a chained
+    /// plan the same split of the chains (whole chains, L runs each: [L·⌊i·C/n⌋, L·⌊(i+1)·C/n⌋)).
     pub fn shard_range(&self, i: u64, n: u64) -> std::ops::Range<u64> {
-        shard_range(self.total, i, n)
+        match self.chain() {
+            None => shard_range(self.total, i, n),
+            Some(c) => {
+                let r = shard_range(self.chains(), i, n);
+                r.start * c.len()..r.end * c.len()
+            }
+        }
     }
 }
 

@@ -177,6 +177,7 @@ pub fn encode_runs(s: &Schemas, recs: &[&RunRecord]) -> Result<RecordBatch, Enco
         cols.push(axis_column(*ty, i, recs));
     }
     push_status_columns(recs, &mut cols);
+    push_chain_columns(recs, &mut cols);
     for (m, c) in METRIC_COLUMNS.iter().enumerate() {
         cols.push(metric_column(c, m, recs)?);
     }
@@ -257,6 +258,35 @@ fn push_status_columns(recs: &[&RunRecord], cols: &mut Vec<ArrayRef>) {
     cols.push(Arc::new(wa.finish()));
     let at = TimestampMicrosecondArray::from_iter_values(recs.iter().map(|r| r.finished_at_us));
     cols.push(Arc::new(at.with_timezone("UTC")));
+}
+
+/// The continuation columns (`tables::runs_chain`): null for a record without a chain.
+fn push_chain_columns(recs: &[&RunRecord], cols: &mut Vec<ArrayRef>) {
+    let (mut branch, mut pos) = (Int64Builder::new(), Int64Builder::new());
+    let (mut dir, mut pred) = (StringBuilder::new(), StringBuilder::new());
+    let mut change = Float64Builder::new();
+    let mut end = list_builder();
+    for r in recs {
+        let c = r.chain.as_ref();
+        branch.append_option(c.map(|c| c.branch as i64));
+        dir.append_option(c.map(|c| c.direction));
+        pos.append_option(c.map(|c| c.position as i64));
+        pred.append_option(c.and_then(|c| c.predecessor.as_deref()));
+        change.append_option(c.and_then(|c| c.state_change));
+        match c.and_then(|c| c.end_state.as_ref()) {
+            Some(v) => {
+                end.values().append_slice(v);
+                end.append(true);
+            }
+            None => end.append_null(),
+        }
+    }
+    cols.push(Arc::new(branch.finish()));
+    cols.push(Arc::new(dir.finish()));
+    cols.push(Arc::new(pos.finish()));
+    cols.push(Arc::new(pred.finish()));
+    cols.push(Arc::new(change.finish()));
+    cols.push(Arc::new(end.finish()));
 }
 
 /// Fill builder `$b` with metric `$m` of every record: null for failed runs and null values,
@@ -499,6 +529,7 @@ mod tests {
             } else {
                 Vec::new()
             },
+            chain: None,
         }
     }
 

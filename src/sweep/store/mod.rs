@@ -15,7 +15,8 @@
 //!
 //! Files: `encode` (the tables' schemas and footers, record batches, Parquet bytes), `commit`
 //! (part names, durable file placement, opening a dataset, committing a batch), `scan` (the
-//! committed state: done and failed runs, quarantine, orphans), `compact` (merging small parts).
+//! committed state: done and failed runs, quarantine, orphans), `compact` (merging small parts),
+//! `states` (a committed run's end state, where a resumed continuation chain starts).
 
 mod checksum;
 mod commit;
@@ -23,6 +24,7 @@ mod compact;
 mod encode;
 mod inputs;
 mod scan;
+mod states;
 
 use std::fs;
 use std::io;
@@ -45,6 +47,7 @@ pub use scan::{
     Bits, Damage, ORPHAN_AGE, PartInfo, Problem, ScanOptions, ScanResult, Verify, read_part, scan,
     scan_with,
 };
+pub use states::read_end_state;
 
 /// Errors of the store.
 #[derive(Debug, thiserror::Error)]
@@ -129,6 +132,25 @@ pub struct RunRecord {
     /// Plausibility warnings of the run's system (`model::check::plausibility`, and the
     /// system's other non-fatal findings); empty when none.
     pub warnings: Vec<String>,
+    /// The continuation columns (`None` for a sweep without `[continuation]`).
+    pub chain: Option<ChainRecord>,
+}
+
+/// The continuation columns of a chained run (`tables::runs_chain`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainRecord {
+    /// Chain index (`branch`).
+    pub branch: u64,
+    /// `up` or `down`.
+    pub direction: &'static str,
+    /// Position in the chain.
+    pub position: u64,
+    /// Run id of the predecessor whose end state the run started from.
+    pub predecessor: Option<String>,
+    /// Relative state change from start to end (`state_change`).
+    pub state_change: Option<f64>,
+    /// End state (`end_state`; `None` for a failed run).
+    pub end_state: Option<Vec<f64>>,
 }
 
 /// The folder of a dataset.
