@@ -108,11 +108,11 @@ impl Handover {
 
 /// Turn the ring's twin pairs of `x` by exp(D t) (D the rotation generator; t < 0 turns back).
 fn turn_ring(d: &Dynamics, x: &mut [f64], t: f64) {
-    let Some(gen) = start::ring_rotation(d) else {
+    let Some(generator) = start::ring_rotation(d) else {
         return;
     };
     // Entries come in pairs (i, j, −w), (j, i, w): η̇_i = −w η_j, η̇_j = w η_i.
-    for e in gen.chunks(2) {
+    for e in generator.chunks(2) {
         let (i, j, w) = (e[0].0, e[0].1, e[1].2);
         let (s, c) = (w * t).sin_cos();
         let (a, b) = (x[i], x[j]);

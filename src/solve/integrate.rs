@@ -40,53 +40,6 @@ pub struct Plan {
     pub steady_steps: usize,
     /// Carrier revolutions recorded.
     pub revolutions: usize,
-    /// For a start from a continuation chain predecessor's end state: end the transient
-    /// early once the state repeats from mesh cycle to mesh cycle ([`Settle`]);
-    /// `transient_steps` is then the most it takes.
-    pub settle: Option<Settle>,
-}
-
-/// The early end of the transient of a chained run: the transient ends at the first mesh
-/// cycle boundary after which the deflection of every mesh changed by at most `tol_m` from one
-/// boundary to the next for `cycles` cycles in a row (the stroboscopic map of a mesh-periodic
-/// response has settled).
-///
-/// A free vibration of amplitude A in mode k changes from one boundary to the next by at
-/// least A (1 − e^{−σ_k T_m}) (its phase turns by ω_k T_m, its size shrinks by e^{−σ_k T_m};
-/// the least change is that of a mode turning by a whole number of turns), so with
-/// tol = decay · scale · (1 − e^{−σ_min T_m}) the transient ends once no mode's free vibration
-/// is larger than the planned transient's target (decay · scale, [`transient_time`]). A
-/// subharmonic or chaotic response never repeats in one mesh cycle and takes the planned
-/// transient.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Settle {
-    /// Largest change of a mesh deflection between consecutive mesh-cycle boundaries (m).
-    pub tol_m: f64,
-    /// Consecutive mesh cycles the change must stay below `tol_m`.
-    pub cycles: usize,
-}
-
-/// Mesh cycles in a row a chained run's state must repeat before its transient ends.
-pub const SETTLE_CYCLES: usize = 3;
-
-/// The settle criterion of a chained start (`None` for another start, or without a
-/// deflection scale or a damped mode to bound the change by).
-fn settle_of(start: &StartPlan, decay: f64, t_mesh: f64) -> Option<Settle> {
-    if !start.chained {
-        return None;
-    }
-    let sigma = start
-        .modes
-        .iter()
-        .map(|m| m.decay)
-        .filter(|s| s.is_finite() && *s > 0.0)
-        .fold(f64::INFINITY, f64::min);
-    let scale = start.scale[1];
-    let tol_m = decay * scale * (1.0 - (-sigma * t_mesh).exp());
-    (tol_m.is_finite() && tol_m > 0.0).then_some(Settle {
-        tol_m,
-        cycles: SETTLE_CYCLES,
-    })
 }
 
 /// Upper bound on the transient, in carrier revolutions (a nearly undamped mode would
@@ -144,7 +97,6 @@ pub fn plan(
         transient_steps: transient_cycles as usize * spm,
         steady_steps: s.steady_revolutions * z_r as usize * spm,
         revolutions: s.steady_revolutions,
-        settle: settle_of(start, s.transient_decay, t_mesh),
     })
 }
 
@@ -179,8 +131,6 @@ pub struct Response {
     pub modes: usize,
     /// Total steps taken (transient + steady).
     pub steps: usize,
-    /// Steps of the transient taken (the plan's, or fewer when the run settled early).
-    pub transient_steps: usize,
     /// Contact iterations (Newmark) in all; equals the steps for RK4.
     pub iterations: usize,
     /// Displacements at the end, t = steps · dt (m).
@@ -227,7 +177,6 @@ impl Recorder {
                 modal: vec![0.0; n * d.ring.as_ref().map_or(0, |r| r.modes.len())],
                 modes: d.ring.as_ref().map_or(0, |r| r.modes.len()),
                 steps: 0,
-                transient_steps: p.transient_steps,
                 iterations: 0,
                 end_q: Vec::new(),
                 end_v: Vec::new(),
@@ -278,44 +227,6 @@ impl Recorder {
             self.r.force[i * m + j] = states[j].force;
             self.r.rel_acc[i * m + j] = ra;
         }
-    }
-}
-
-/// Watches the mesh deflections at mesh-cycle boundaries for [`Settle`].
-struct Watch {
-    settle: Option<Settle>,
-    last: Vec<f64>,
-    calm: usize,
-}
-
-impl Watch {
-    fn new(p: &Plan) -> Self {
-        Self {
-            settle: p.settle,
-            last: Vec::new(),
-            calm: 0,
-        }
-    }
-
-    /// At step `step` (states at its start): whether the transient ends here.
-    fn settled(&mut self, p: &Plan, step: usize, states: &[MeshState]) -> bool {
-        let Some(s) = self.settle else {
-            return false;
-        };
-        if step % p.steps_per_mesh != 0 {
-            return false;
-        }
-        if self.last.len() == states.len() {
-            let change = states
-                .iter()
-                .zip(&self.last)
-                .map(|(a, b)| (a.delta - b).abs())
-                .fold(0.0, f64::max);
-            self.calm = if change <= s.tol_m { self.calm + 1 } else { 0 };
-        }
-        self.last.clear();
-        self.last.extend(states.iter().map(|m| m.delta));
-        self.calm >= s.cycles
     }
 }
 
@@ -485,15 +396,11 @@ impl Rk4 {
 fn rk4(d: &Dynamics, p: &Plan, q: Vec<f64>, v: Vec<f64>) -> Result<Response, SolveError> {
     let mut s = Rk4::new(d, p.dt, q, v);
     let mut rec = Recorder::new(d, p);
-    let mut watch = Watch::new(p);
     let h = p.dt;
-    let mut transient = p.transient_steps;
+    let transient = p.transient_steps;
     let mut step = 0;
     while step < transient + p.steady_steps {
         s.start(d);
-        if step < transient && watch.settled(p, step, &s.states) {
-            transient = step;
-        }
         if step >= transient {
             rec.record(d, step - transient, &s.t_start, &s.q, &s.a, &s.states);
         }
@@ -505,7 +412,6 @@ fn rk4(d: &Dynamics, p: &Plan, q: Vec<f64>, v: Vec<f64>) -> Result<Response, Sol
     }
     check(d, step as f64 * h, &s.q)?;
     rec.r.t0 = transient as f64 * h;
-    rec.r.transient_steps = transient;
     rec.r.steps = step;
     rec.r.iterations = step;
     rec.r.end_q = s.q;
@@ -530,9 +436,8 @@ fn newmark(
     let mut states = vec![MeshState::default(); m];
     d.accel(0.0, &q, &v, &mut a, &mut states);
     let mut rec = Recorder::new(d, p);
-    let mut watch = Watch::new(p);
     let mut tt = d.time_terms();
-    let mut transient = p.transient_steps;
+    let transient = p.transient_steps;
     let c0 = 1.0 / (BETA * h * h);
     let c1 = GAMMA / (BETA * h);
     let mut iterations = 0;
@@ -544,9 +449,6 @@ fn newmark(
     let mut step = 0;
     while step < transient + p.steady_steps {
         let t = step as f64 * h;
-        if step < transient && watch.settled(p, step, &states) {
-            transient = step;
-        }
         if step >= transient {
             d.eval_time(t, &mut tt);
             rec.record(d, step - transient, &tt, &q, &a, &states);
@@ -630,7 +532,6 @@ fn newmark(
     }
     check(d, step as f64 * h, &q)?;
     rec.r.t0 = transient as f64 * h;
-    rec.r.transient_steps = transient;
     rec.r.steps = step;
     rec.r.iterations = iterations;
     rec.r.end_q = q;

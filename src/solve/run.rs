@@ -65,8 +65,8 @@ pub fn prepare(system: &System, caches: &Caches) -> Result<Prepared, SolveError>
 }
 
 /// [`prepare`], starting from a continuation chain predecessor's end state `from` when it
-/// fits the system ([`Handover::start`]; the start is then marked
-/// [`StartPlan::chained`] and the transient may end early, [`integrate::Settle`]); else as
+/// fits the system ([`Handover::start`]; the start is then marked [`StartPlan::chained`],
+/// the time grid and transient are the ones the run would have on its own); else as
 /// [`prepare`].
 pub fn prepare_from(
     system: &System,
@@ -96,8 +96,7 @@ pub fn solve(system: &System, caches: &Caches) -> Result<Solved, SolveError> {
     solve_from(system, caches, None)
 }
 
-/// Prepare (from `from`, [`prepare_from`]) and integrate `system`. The plan returned holds
-/// the transient the integration took ([`Response::transient_steps`]).
+/// Prepare (from `from`, [`prepare_from`]) and integrate `system`.
 pub fn solve_from(
     system: &System,
     caches: &Caches,
@@ -105,11 +104,9 @@ pub fn solve_from(
 ) -> Result<Solved, SolveError> {
     let p = prepare_from(system, caches, from)?;
     let response = integrate::integrate(&p.dynamics, &p.start, &p.plan, system.solver().scheme)?;
-    let mut plan = p.plan;
-    plan.transient_steps = response.transient_steps;
     Ok(Solved {
         response,
-        plan,
+        plan: p.plan,
         dynamics: p.dynamics,
         start: p.start,
     })

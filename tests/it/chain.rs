@@ -258,3 +258,50 @@ fn kill_9_during_a_chained_sweep_resumes_bit_identical() {
     eprintln!("chained kill test: {kills} kills, {partial} partial states");
     assert!(kills >= 3 && partial >= 3, "{kills} kills, {partial} partial");
 }
+
+/// The rigid-ring N = 3 paper system at the default load, 3400–5000 rpm in 200 rpm steps, an
+/// up-chain and a down-chain: the up-chain stays on the branch in contact up to 4600 rpm and
+/// jumps to the contact-loss branch at 4800 rpm; the down-chain stays on the contact-loss
+/// branch down to 3800 rpm and jumps back at 3600 rpm. Measured (rms relative acceleration
+/// of the ring meshes, m/s²): 3800 rpm 6 267 up / 38 348 down, 4600 rpm 13 523 / 32 095; the
+/// branches agree within 0.7 % at 3400, 3600, 4800 and 5000 rpm (two starts of one orbit:
+/// what is left of their transients; 3600 rpm, just after the down-jump, differs most), so
+/// the test allows 2 %.
+#[test]
+fn rigid_paper_system_shows_a_hysteresis_loop_between_up_and_down_chains() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = sweep_file(
+        dir.path(),
+        "loop.toml",
+        "[set]\n\"planets.enforce_assembly\" = false\n\"ring.model\" = \"rigid\"\n\"planets.count\" = 3\n[axes]\n\"operating.sun_speed_rpm\" = { from = 3400, to = 5000, step = 200 }\n[continuation]\naxis = \"operating.sun_speed_rpm\"\ndirection = \"both\"\n",
+    );
+    let out = dir.path().join("out");
+    ok(&["run", s(&f), "--out", s(&out), "-q"]);
+    let r = rows(&out);
+    assert_eq!(r.len(), 18);
+    let branch = |dir: &str| -> BTreeMap<i64, f64> {
+        r.values()
+            .filter(|x| x.direction.as_deref() == Some(dir))
+            .map(|x| (x.speed_rpm as i64, x.rms_ring_m_s2))
+            .collect()
+    };
+    let (up, down) = (branch("up"), branch("down"));
+    for rpm in (3400..=5000).step_by(200) {
+        let (u, d) = (up[&rpm], down[&rpm]);
+        if (3800..=4600).contains(&rpm) {
+            assert!(d > 2.0 * u, "{rpm} rpm: inside the loop the branches differ: up {u}, down {d}");
+        } else {
+            assert!(rel(u, d) < 0.02, "{rpm} rpm: outside the loop one orbit: up {u}, down {d}");
+        }
+    }
+    // The jumps: up between 4600 and 4800 rpm, down between 3800 and 3600 rpm.
+    assert!(up[&4800] > 2.0 * up[&4600], "{up:?}");
+    assert!(down[&3800] > 2.0 * down[&3600], "{down:?}");
+    // The jump runs are the ones the coarse-step warning names.
+    let warned: Vec<i64> = r
+        .values()
+        .filter(|x| x.warnings.contains("continuation: the state changed"))
+        .map(|x| x.speed_rpm as i64)
+        .collect();
+    assert!(warned.contains(&3600), "the down-jump is warned about: {warned:?}");
+}

@@ -154,7 +154,7 @@ pub struct StartPlan {
     pub scale: [f64; 3],
     /// `true`: `q`, `v` are a continuation chain predecessor's end state
     /// (`solve::handover`); `periodic`, `picard_steps` and `modes` then describe the start
-    /// the run would have had on its own, whose transient caps this one's.
+    /// the run would have had on its own, whose transient it keeps.
     pub chained: bool,
 }
 
