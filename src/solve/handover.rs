@@ -90,19 +90,12 @@ impl Handover {
     pub fn change(&self, from: &Handover, d: &Dynamics) -> Result<f64, SolveError> {
         let q_static = d.static_equilibrium()?;
         let norm = |a: &[f64], b: &[f64]| -> f64 {
-            a.iter()
-                .zip(b)
-                .map(|(x, y)| (x - y).powi(2))
-                .sum::<f64>()
+            a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>()
         };
         let zero = vec![0.0; self.dq_dtheta.len()];
         let num = norm(&self.q, &from.q) + norm(&self.dq_dtheta, &from.dq_dtheta);
         let den = norm(&self.q, &q_static) + norm(&self.dq_dtheta, &zero);
-        Ok(if den > 0.0 {
-            (num / den).sqrt()
-        } else {
-            0.0
-        })
+        Ok(if den > 0.0 { (num / den).sqrt() } else { 0.0 })
     }
 }
 

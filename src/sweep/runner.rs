@@ -511,13 +511,8 @@ impl ShardWork<'_> {
 
     /// One worker: take the next global index until the shard's end (or an abort, or a
     /// requested stop), skip the done ones, send each record to the collector.
-    fn work<F>(
-        &self,
-        f: &F,
-        next: &AtomicU64,
-        abort: &AtomicBool,
-        tx: mpsc::SyncSender<RunRecord>,
-    ) where
+    fn work<F>(&self, f: &F, next: &AtomicU64, abort: &AtomicBool, tx: mpsc::SyncSender<RunRecord>)
+    where
         F: RunFn + ?Sized,
     {
         loop {
@@ -573,7 +568,8 @@ impl ShardWork<'_> {
                 } else {
                     prev.take()
                 };
-                let (rec, end) = run_one_from(self.plan, g, self.shard, f, &self.caches, from.as_ref());
+                let (rec, end) =
+                    run_one_from(self.plan, g, self.shard, f, &self.caches, from.as_ref());
                 prev = end;
                 if tx.send(rec).is_err() {
                     return;

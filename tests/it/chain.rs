@@ -40,7 +40,11 @@ fn rows(dir: &Path) -> BTreeMap<i64, Row> {
         {
             let b = b.unwrap();
             let col = |n: &str| b.column_by_name(n).unwrap().clone();
-            let (gi, id, sp) = (col("grid_index"), col("run_id"), col("operating__sun_speed_rpm"));
+            let (gi, id, sp) = (
+                col("grid_index"),
+                col("run_id"),
+                col("operating__sun_speed_rpm"),
+            );
             let (br, di, po) = (col("branch"), col("direction"), col("chain_position"));
             let (pr, st, rm, wa) = (
                 col("predecessor_run_id"),
@@ -110,7 +114,10 @@ fn chains_are_recorded_shown_by_plan_and_sharded_whole() {
     let dir = tempfile::tempdir().unwrap();
     let f = cheap_chains(dir.path(), 4);
     let v = run_json(&["plan", s(&f), "--json", "--calibrate", "0", "--shards", "4"]);
-    assert_eq!(v["total_runs"], 16, "2 planet counts × 2 directions × 4 speeds");
+    assert_eq!(
+        v["total_runs"], 16,
+        "2 planet counts × 2 directions × 4 speeds"
+    );
     assert_eq!(v["chains"]["chains"], 4);
     assert_eq!(v["chains"]["runs_per_chain"], 4);
     assert_eq!(v["batch_size"], 1, "a chained sweep commits every run");
@@ -134,8 +141,15 @@ fn chains_are_recorded_shown_by_plan_and_sharded_whole() {
         assert_eq!(row.branch, Some(chain));
         assert_eq!(row.position, Some(pos));
         let up = chain % 2 == 0;
-        assert_eq!(row.direction.as_deref(), Some(if up { "up" } else { "down" }));
-        let want_rpm = if up { 3000 + 100 * pos } else { 3300 - 100 * pos };
+        assert_eq!(
+            row.direction.as_deref(),
+            Some(if up { "up" } else { "down" })
+        );
+        let want_rpm = if up {
+            3000 + 100 * pos
+        } else {
+            3300 - 100 * pos
+        };
         assert_eq!(row.speed_rpm, want_rpm as f64);
         match pos {
             0 => assert_eq!(row.predecessor, None),
@@ -206,7 +220,10 @@ fn bad_continuation_input_is_located_and_exits_2() {
             let err = String::from_utf8_lossy(&o.stderr);
             assert_eq!(o.status.code(), Some(2), "{name} {args:?}: {err}");
             assert!(err.contains(s(&f)), "{name}: names the file: {err}");
-            assert!(err.contains(&format!(":{line}")), "{name}: line {line}: {err}");
+            assert!(
+                err.contains(&format!(":{line}")),
+                "{name}: line {line}: {err}"
+            );
             assert!(err.contains(key), "{name}: names `{key}`: {err}");
             assert!(err.contains(rule), "{name}: says `{rule}`: {err}");
             assert!(!out_dir.exists(), "{name}: nothing written");
@@ -256,7 +273,10 @@ fn kill_9_during_a_chained_sweep_resumes_bit_identical() {
     assert_eq!(runs_rows(&out_dir), want, "every run once, bit-identical");
     assert_eq!(status_json(&out_dir, &[])["complete"], true);
     eprintln!("chained kill test: {kills} kills, {partial} partial states");
-    assert!(kills >= 3 && partial >= 3, "{kills} kills, {partial} partial");
+    assert!(
+        kills >= 3 && partial >= 3,
+        "{kills} kills, {partial} partial"
+    );
 }
 
 /// The rigid-ring N = 3 paper system at the default load, 3400–5000 rpm in 200 rpm steps, an
@@ -289,9 +309,15 @@ fn rigid_paper_system_shows_a_hysteresis_loop_between_up_and_down_chains() {
     for rpm in (3400..=5000).step_by(200) {
         let (u, d) = (up[&rpm], down[&rpm]);
         if (3800..=4600).contains(&rpm) {
-            assert!(d > 2.0 * u, "{rpm} rpm: inside the loop the branches differ: up {u}, down {d}");
+            assert!(
+                d > 2.0 * u,
+                "{rpm} rpm: inside the loop the branches differ: up {u}, down {d}"
+            );
         } else {
-            assert!(rel(u, d) < 0.02, "{rpm} rpm: outside the loop one orbit: up {u}, down {d}");
+            assert!(
+                rel(u, d) < 0.02,
+                "{rpm} rpm: outside the loop one orbit: up {u}, down {d}"
+            );
         }
     }
     // The jumps: up between 4600 and 4800 rpm, down between 3800 and 3600 rpm.
@@ -303,5 +329,8 @@ fn rigid_paper_system_shows_a_hysteresis_loop_between_up_and_down_chains() {
         .filter(|x| x.warnings.contains("continuation: the state changed"))
         .map(|x| x.speed_rpm as i64)
         .collect();
-    assert!(warned.contains(&3600), "the down-jump is warned about: {warned:?}");
+    assert!(
+        warned.contains(&3600),
+        "the down-jump is warned about: {warned:?}"
+    );
 }

@@ -174,12 +174,9 @@ impl Plan {
     /// continuation).
     fn chained_id(&self, index: u64, physics: String) -> String {
         match (self.chain(), self.chain_of(index)) {
-            (Some(c), Some(p)) => identity::chained_run_id(
-                &physics,
-                p.direction.as_str(),
-                p.position,
-                &c.values_text,
-            ),
+            (Some(c), Some(p)) => {
+                identity::chained_run_id(&physics, p.direction.as_str(), p.position, &c.values_text)
+            }
             _ => physics,
         }
     }

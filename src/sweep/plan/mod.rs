@@ -275,7 +275,9 @@ impl Plan {
 
     /// Number of chains (the total for a plan without continuation: every run its own).
     pub fn chains(&self) -> u64 {
-        self.chain.as_ref().map_or(self.total, |c| self.total / c.len())
+        self.chain
+            .as_ref()
+            .map_or(self.total, |c| self.total / c.len())
     }
 
     /// Check a shard count for this plan: 1 ≤ n ≤ min(chains, [`MAX_SHARDS`]) (whole chains
