@@ -234,17 +234,18 @@ fn bad_continuation_input_is_located_and_exits_2() {
 #[test]
 fn kill_9_during_a_chained_sweep_resumes_bit_identical() {
     let dir = tempfile::tempdir().unwrap();
-    let f = cheap_chains(dir.path(), 12);
+    let f = cheap_chains(dir.path(), 30);
     let reference = dir.path().join("ref");
     let t0 = std::time::Instant::now();
     ok(&["run", s(&f), "--out", s(&reference), "--threads", "1", "-q"]);
     let ref_ms = t0.elapsed().as_millis() as u64;
     let want = runs_rows(&reference);
-    assert_eq!(want.len(), 48);
+    assert_eq!(want.len(), 120);
     let out_dir = dir.path().join("out");
     let (mut kills, mut partial) = (0, 0);
-    // Five kill moments spread over the run, each later than the last (the dataset grows).
-    for (attempt, frac) in [8u64, 15, 22, 30, 40].into_iter().enumerate() {
+    // Five kill moments, each a share of the uninterrupted run's time (each attempt resumes
+    // what the last left: together 60 % of the work at most, so every attempt is cut short).
+    for (attempt, frac) in [6u64, 9, 12, 15, 18].into_iter().enumerate() {
         let mut child = Command::new(env!("CARGO_BIN_EXE_gearsweep"))
             .args(["run", s(&f), "--out", s(&out_dir), "--threads", "2", "-q"])
             .stdout(Stdio::null())
