@@ -50,7 +50,7 @@ impl Handover {
 
     /// From the stored form (an even number of values, half of them q).
     pub fn from_slice(v: &[f64]) -> Option<Self> {
-        if v.is_empty() || v.len() % 2 != 0 || v.iter().any(|x| !x.is_finite()) {
+        if v.is_empty() || !v.len().is_multiple_of(2) || v.iter().any(|x| !x.is_finite()) {
             return None;
         }
         let n = v.len() / 2;
