@@ -10,7 +10,7 @@ use std::path::PathBuf;
 use crate::cli::sweep_run::worker_threads;
 use crate::cli::{Failure, print_json};
 use crate::sweep::estimate;
-use crate::sweep::plan::{Plan, check_shard_count};
+use crate::sweep::plan::Plan;
 use crate::sweep::runner;
 
 /// Wall time after which the calibration starts no further run (it still times at least
@@ -45,7 +45,7 @@ pub(crate) struct PlanArgs {
 pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
     let plan = Plan::load(&a.sweep, a.yes)?;
     let shards = a.shards.or(plan.output().shards).unwrap_or(1);
-    check_shard_count(shards, plan.total())
+    plan.check_shard_count(shards)
         .map_err(|rule| Failure::Input(format!("--shards {shards}: {rule}")))?;
     let threads = worker_threads(a.threads, plan.total())?;
     let ring_before = (plan.ring_cache().analyses(), plan.ring_cache().seconds());
@@ -54,7 +54,7 @@ pub(crate) fn run(a: &PlanArgs) -> Result<(), Failure> {
         a.calibrate,
         threads,
         CALIBRATION_BUDGET,
-        &crate::post::run::simulate,
+        &runner::Simulate,
     );
     let ring = estimate::RingCost {
         calibration_analyses: plan.ring_cache().analyses() - ring_before.0,

@@ -133,6 +133,10 @@ pub struct Response {
     pub steps: usize,
     /// Contact iterations (Newmark) in all; equals the steps for RK4.
     pub iterations: usize,
+    /// Displacements at the end, t = steps · dt (m).
+    pub end_q: Vec<f64>,
+    /// Velocities at the end (m/s).
+    pub end_v: Vec<f64>,
 }
 
 impl Response {
@@ -174,6 +178,8 @@ impl Recorder {
                 modes: d.ring.as_ref().map_or(0, |r| r.modes.len()),
                 steps: 0,
                 iterations: 0,
+                end_q: Vec::new(),
+                end_v: Vec::new(),
             },
             probe: d.ring.as_ref().map_or(Vec::new(), |r| {
                 (0..r.modes.len()).map(|k| r.probe(k)).collect()
@@ -391,27 +397,25 @@ fn rk4(d: &Dynamics, p: &Plan, q: Vec<f64>, v: Vec<f64>) -> Result<Response, Sol
     let mut s = Rk4::new(d, p.dt, q, v);
     let mut rec = Recorder::new(d, p);
     let h = p.dt;
-    let total = p.transient_steps + p.steady_steps;
-    for step in 0..total {
+    let transient = p.transient_steps;
+    let mut step = 0;
+    while step < transient + p.steady_steps {
         s.start(d);
-        if step >= p.transient_steps {
-            rec.record(
-                d,
-                step - p.transient_steps,
-                &s.t_start,
-                &s.q,
-                &s.a,
-                &s.states,
-            );
+        if step >= transient {
+            rec.record(d, step - transient, &s.t_start, &s.q, &s.a, &s.states);
         }
         s.finish(d);
         if step % 64 == 63 {
             check(d, (step + 1) as f64 * h, &s.q)?;
         }
+        step += 1;
     }
-    check(d, total as f64 * h, &s.q)?;
-    rec.r.steps = total;
-    rec.r.iterations = total;
+    check(d, step as f64 * h, &s.q)?;
+    rec.r.t0 = transient as f64 * h;
+    rec.r.steps = step;
+    rec.r.iterations = step;
+    rec.r.end_q = s.q;
+    rec.r.end_v = s.v;
     Ok(rec.r)
 }
 
@@ -433,7 +437,7 @@ fn newmark(
     d.accel(0.0, &q, &v, &mut a, &mut states);
     let mut rec = Recorder::new(d, p);
     let mut tt = d.time_terms();
-    let total = p.transient_steps + p.steady_steps;
+    let transient = p.transient_steps;
     let c0 = 1.0 / (BETA * h * h);
     let c1 = GAMMA / (BETA * h);
     let mut iterations = 0;
@@ -442,11 +446,12 @@ fn newmark(
     let mut an = vec![0.0; n];
     let mut jac = vec![0.0; n * n];
     let mut res = vec![0.0; n];
-    for step in 0..total {
+    let mut step = 0;
+    while step < transient + p.steady_steps {
         let t = step as f64 * h;
-        if step >= p.transient_steps {
+        if step >= transient {
             d.eval_time(t, &mut tt);
-            rec.record(d, step - p.transient_steps, &tt, &q, &a, &states);
+            rec.record(d, step - transient, &tt, &q, &a, &states);
         }
         let t1 = t + h;
         qn.copy_from_slice(&q);
@@ -523,9 +528,13 @@ fn newmark(
         if step % 64 == 63 {
             check(d, t1, &q)?;
         }
+        step += 1;
     }
-    check(d, total as f64 * h, &q)?;
-    rec.r.steps = total;
+    check(d, step as f64 * h, &q)?;
+    rec.r.t0 = transient as f64 * h;
+    rec.r.steps = step;
     rec.r.iterations = iterations;
+    rec.r.end_q = q;
+    rec.r.end_v = v;
     Ok(rec.r)
 }
