@@ -10,12 +10,13 @@ use std::collections::BTreeMap;
 
 use crate::model::ring::RingModeType;
 use crate::post::resonance::{Resonance, ResonanceKind};
+use crate::post::resonance_forces::{ForcedMap, ForcedRow};
 use crate::post::resonance_map::dedupe_twins;
 use crate::sweep::plan::Plan;
 
 use super::data::{Dataset, RunRow};
 use super::peaks::{self, Peak, Verdict};
-use super::plot::{Figure, GREY, Mark, Panel, Pt, Series, Style};
+use super::plot::{Figure, Mark, Panel, Pt, Series, Style};
 use super::predict::{self, Predictions};
 
 /// Columns never used to split panels: the x axis and the series key.
@@ -84,7 +85,18 @@ pub fn panels(ds: &Dataset, plan: Option<&Plan>, notes: &mut Vec<String>) -> Vec
         }
         if let Some(plan) = plan {
             match predict::system_with(plan, &g.sets).and_then(|s| predict::predict(&s, plan)) {
-                Ok(p) => g.predictions = Some(p),
+                Ok(mut p) => {
+                    for model in g.by_ring.keys() {
+                        match predict::forced_map(plan, &g.sets, model) {
+                            Ok(m) => p.forced.push((model.clone(), m)),
+                            Err(e) => notes.push(format!(
+                                "{}, {model} ring: no modal-force resonance map ({e})",
+                                g.title
+                            )),
+                        }
+                    }
+                    g.predictions = Some(p);
+                }
                 Err(e) => notes.push(format!("{}: no predicted resonances ({e})", g.title)),
             }
         }
@@ -183,56 +195,205 @@ fn ring_label(model: &str) -> String {
     }
 }
 
-fn sign_str(s: i32) -> &'static str {
-    match s.signum() {
-        1 => "+",
-        -1 => "−",
-        _ => "",
-    }
+/// Resonances marked per curve: the significant rows of the curve's modal-force map inside its
+/// speed range with the largest predicted responses (the rest are in the table below the
+/// figure).
+pub const MARKED_PER_CURVE: usize = 6;
+
+/// A curve with at most this many speeds is drawn with a marker at every sample (the grid is
+/// coarse: a line alone would suggest values between the samples).
+pub const MARKERS_UP_TO: usize = 100;
+
+/// One resonance of a curve's modal-force map and the peak it produced.
+#[derive(Debug, Clone)]
+pub struct ForcedMatch {
+    /// The map's row (l = 1).
+    pub row: ForcedRow,
+    /// Marked in the figure: significant and among the [`MARKED_PER_CURVE`] largest
+    /// predicted responses of the curve's speed range.
+    pub marked: bool,
+    /// The nearest peak within 3 % and the relative difference (peak − predicted)/predicted.
+    pub peak: Option<(Peak, f64)>,
+    /// The peak's label (`F1`… on a flexible-ring curve, `f1`… on a rigid one, ascending in
+    /// speed) when this resonance names it: the marked resonance with the largest response
+    /// that matched the peak.
+    pub label: Option<String>,
 }
 
-/// The resonance marks of a panel within [lo, hi] rpm.
-pub fn marks(p: &Predictions, lo: f64, hi: f64) -> Vec<Mark> {
+/// The rows of `map` inside the speed range of the curve (x ascending, y) with what the curve
+/// shows at each ([`ForcedMatch`]); `prefix` names the matched peaks.
+pub fn forced_matches(map: &ForcedMap, x: &[f64], y: &[f64], prefix: &str) -> Vec<ForcedMatch> {
+    let (Some(&lo), Some(&hi)) = (x.first(), x.last()) else {
+        return Vec::new();
+    };
+    let rows: Vec<&ForcedRow> = map
+        .resonances
+        .iter()
+        .filter(|r| r.sun_speed_rpm >= lo && r.sun_speed_rpm <= hi)
+        .collect();
+    let mut ranked: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].significant).collect();
+    ranked.sort_by(|&a, &b| rows[b].response_m.total_cmp(&rows[a].response_m));
+    ranked.truncate(MARKED_PER_CURVE);
+    let pk = peaks::find_peaks(x, y, peaks::DEFAULT_MIN_REL_PROMINENCE);
+    let nearest = |rpm: f64| {
+        pk.iter()
+            .map(|p| (*p, (p.x - rpm) / rpm))
+            .filter(|(_, d)| d.abs() <= peaks::DEFAULT_TOLERANCE)
+            .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+    };
+    let mut out: Vec<ForcedMatch> = rows
+        .iter()
+        .enumerate()
+        .map(|(i, r)| ForcedMatch {
+            row: (*r).clone(),
+            marked: ranked.contains(&i),
+            peak: nearest(r.sun_speed_rpm),
+            label: None,
+        })
+        .collect();
+    // Each matched peak is named once, by the marked resonance of largest response.
+    let mut named: Vec<(usize, usize)> = Vec::new(); // (peak index, row)
+    for &i in &ranked {
+        if let Some((p, _)) = out[i].peak
+            && !named.iter().any(|(k, _)| *k == p.index)
+        {
+            named.push((p.index, i));
+        }
+    }
+    named.sort_unstable();
+    for (n, (_, i)) in named.iter().enumerate() {
+        out[*i].label = Some(format!("{prefix}{}", n + 1));
+    }
+    out
+}
+
+/// One Fig. 12 curve with its modal-force resonances.
+#[derive(Debug, Clone)]
+pub struct ForcedCurve {
+    /// Panel title.
+    pub panel: String,
+    /// Ring model (`rigid` / `modal`).
+    pub ring_model: String,
+    /// Mesh: `external` or `internal`.
+    pub mesh: &'static str,
+    /// The drawn points (runs column values), ascending in speed.
+    pub points: Vec<Pt>,
+    /// The map's resonances inside the curve's speed range (empty without predictions).
+    pub matches: Vec<ForcedMatch>,
+}
+
+/// Points of the curve `col` against sun speed of `runs` (ascending in speed, finite).
+fn curve_points(runs: &[RunRow], col: &str) -> Vec<Pt> {
+    runs.iter()
+        .filter_map(|r| {
+            let x = r.f64(SPEED_COL)?;
+            let y = r.f64(col)?;
+            (x.is_finite() && y.is_finite()).then(|| {
+                Pt::new(
+                    &r.run_id,
+                    format!("runs:{SPEED_COL}"),
+                    x,
+                    format!("runs:{col}"),
+                    y,
+                )
+            })
+        })
+        .collect()
+}
+
+/// Every Fig. 12 curve of `mesh` (≥ 3 points) of one panel group with its modal-force matches.
+pub fn forced_curves(g: &PanelGroup, mesh: &'static str, col: &str) -> Vec<ForcedCurve> {
     let mut out = Vec::new();
-    let inside = |r: &Resonance| r.sun_speed_rpm >= lo && r.sun_speed_rpm <= hi;
-    for r in dedupe_twins(&p.paper).iter().filter(|r| inside(r)) {
-        out.push(Mark {
-            run_id: String::new(),
-            x: r.sun_speed_rpm,
-            src: format!("model:paper:{}:l{}", r.mode, r.harmonic),
-            label: predict::short_label(&r.mode),
-            class: "paper: f_mesh = f_mode".into(),
-            color: 1,
-            dashed: true,
-        });
-    }
-    for r in dedupe_twins(&p.moving_load).iter().filter(|r| inside(r)) {
-        out.push(Mark {
-            run_id: String::new(),
-            x: r.sun_speed_rpm,
-            src: format!("model:moving-load:{}:l{}:s{}", r.mode, r.harmonic, r.sign),
-            label: format!("{}{}", predict::short_label(&r.mode), sign_str(r.sign)),
-            class: if r.excitable {
-                "moving-load (z_r ± m) f_c = f_mode, excitable".into()
-            } else {
-                "moving-load, not excitable".into()
-            },
-            color: if r.excitable { 3 } else { GREY },
-            dashed: false,
-        });
-    }
-    for r in p.system.iter().filter(|r| inside(r) && r.excitable) {
-        out.push(Mark {
-            run_id: String::new(),
-            x: r.sun_speed_rpm,
-            src: format!("model:system:{}:l{}", r.mode, r.harmonic),
-            label: r.mode.clone(),
-            class: "system mode f_mesh = f_n, excitable".into(),
-            color: 2,
-            dashed: true,
+    for (model, runs) in &g.by_ring {
+        let points = curve_points(runs, col);
+        if points.len() < 3 {
+            continue;
+        }
+        let x: Vec<f64> = points.iter().map(|q| q.x).collect();
+        let y: Vec<f64> = points.iter().map(|q| q.y).collect();
+        let prefix = if model == "rigid" { "f" } else { "F" };
+        let matches = g
+            .predictions
+            .as_ref()
+            .and_then(|p| p.forced.iter().find(|(m, _)| m == model))
+            .map(|(_, map)| forced_matches(map, &x, &y, prefix))
+            .unwrap_or_default();
+        out.push(ForcedCurve {
+            panel: g.title.clone(),
+            ring_model: model.clone(),
+            mesh,
+            points,
+            matches,
         });
     }
     out
+}
+
+/// Short label of a map row: mode number, `×k` for a degenerate group.
+pub fn row_label(r: &ForcedRow) -> String {
+    if r.multiplicity > 1 {
+        format!("#{}×{}", r.mode, r.multiplicity)
+    } else {
+        format!("#{}", r.mode)
+    }
+}
+
+/// Colour and dash of a ring model's curve and marks.
+fn ring_style(model: &str, i: usize) -> (usize, bool) {
+    match model {
+        "modal" => (3, false),
+        "rigid" => (0, true),
+        _ => (4 + i, true),
+    }
+}
+
+/// The series, marks and peak labels of one curve.
+fn curve_drawing(c: &ForcedCurve, i: usize) -> (Vec<Series>, Vec<Mark>) {
+    let (color, dashed) = ring_style(&c.ring_model, i);
+    let style = if c.points.len() <= MARKERS_UP_TO {
+        Style::LinePoints
+    } else {
+        Style::Line
+    };
+    let mut series = vec![Series::new(
+        ring_label(&c.ring_model),
+        color,
+        style,
+        c.points.clone(),
+    )];
+    let mut marks = Vec::new();
+    let mut first_peak = true;
+    for m in c.matches.iter().filter(|m| m.marked) {
+        let r = &m.row;
+        marks.push(Mark {
+            run_id: String::new(),
+            x: r.sun_speed_rpm,
+            src: format!("model:modal-force:{}:{}:l{}", c.ring_model, r.mode, r.harmonic),
+            label: match &m.label {
+                Some(l) => format!("{l} {}", row_label(r)),
+                None => row_label(r),
+            },
+            class: format!(
+                "{}: resonance, largest predicted responses",
+                ring_label(&c.ring_model)
+            ),
+            color,
+            dashed,
+        });
+        if let (Some(l), Some((p, _))) = (&m.label, m.peak) {
+            series.push(Series {
+                legend: std::mem::replace(&mut first_peak, false),
+                tag: Some(l.clone()),
+                ..Series::new(
+                    format!("{}: peak matched within 3 %", ring_label(&c.ring_model)),
+                    color,
+                    Style::Points,
+                    vec![c.points[p.index].clone()],
+                )
+            });
+        }
+    }
+    (series, marks)
 }
 
 /// Fig. 12 (a) external and (b) internal mesh: one figure per mesh, one panel per group.
@@ -241,47 +402,15 @@ pub fn figures(groups: &[PanelGroup]) -> Vec<Figure> {
     for (mesh, col, what) in MESHES {
         let mut panels = Vec::new();
         for g in groups {
-            let mut series = Vec::new();
-            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-            for (i, (model, runs)) in g.by_ring.iter().enumerate() {
-                let pts: Vec<Pt> = runs
-                    .iter()
-                    .filter_map(|r| {
-                        let x = r.f64("operating__sun_speed_rpm")?;
-                        let y = r.f64(col)?;
-                        (x.is_finite() && y.is_finite()).then(|| {
-                            Pt::new(
-                                &r.run_id,
-                                "runs:operating__sun_speed_rpm",
-                                x,
-                                format!("runs:{col}"),
-                                y,
-                            )
-                        })
-                    })
-                    .collect();
-                if pts.len() < 3 {
-                    continue;
-                }
-                for q in &pts {
-                    lo = lo.min(q.x);
-                    hi = hi.max(q.x);
-                }
-                let color = match model.as_str() {
-                    "modal" => 3,
-                    "rigid" => 0,
-                    _ => 4 + i,
-                };
-                series.push(Series::new(ring_label(model), color, Style::Line, pts));
+            let (mut series, mut marks) = (Vec::new(), Vec::new());
+            for (i, c) in forced_curves(g, mesh, col).iter().enumerate() {
+                let (s, m) = curve_drawing(c, i);
+                series.extend(s);
+                marks.extend(m);
             }
             if series.is_empty() {
                 continue;
             }
-            let marks = g
-                .predictions
-                .as_ref()
-                .map(|p| marks(p, lo, hi))
-                .unwrap_or_default();
             panels.push(Panel {
                 title: g.title.clone(),
                 x_label: "sun speed n_sun (rpm)".into(),
@@ -422,7 +551,8 @@ pub fn table5(groups: &[PanelGroup]) -> Vec<(String, Vec<Table5Cell>)> {
     out
 }
 
-/// The Table 5 figure: the paper's values (left) and ours (right), one series per planet count.
+/// The Table 5 figure: the paper's values (left) and ours (right), grouped bars per resonance,
+/// one bar series per planet count (the resonances are categories: no line joins them).
 pub fn table5_figure(t: &[(String, Vec<Table5Cell>)]) -> Option<Figure> {
     if t.is_empty() {
         return None;
@@ -451,7 +581,7 @@ pub fn table5_figure(t: &[(String, Vec<Table5Cell>)]) -> Option<Figure> {
             paper_series.push(Series::new(
                 format!("N = {n} (paper)"),
                 k,
-                Style::LinePoints,
+                Style::Bars,
                 pts,
             ));
         }
@@ -468,7 +598,7 @@ pub fn table5_figure(t: &[(String, Vec<Table5Cell>)]) -> Option<Figure> {
                 ))
             })
             .collect();
-        our_series.push(Series::new(title.clone(), k, Style::LinePoints, pts));
+        our_series.push(Series::new(title.clone(), k, Style::Bars, pts));
     }
     Some(Figure {
         name: "table5-rim-fluctuation".into(),

@@ -13,9 +13,11 @@
 pub mod campbell;
 pub mod data;
 pub mod fig12;
+pub mod layout;
 pub mod peaks;
 pub mod plot;
 pub mod predict;
+pub mod render;
 pub mod runfig;
 pub mod validation;
 
@@ -200,11 +202,15 @@ fn fig12_section(
         "RMS relative acceleration versus sun speed (paper Fig. 12)",
         "RMS of the relative vibration acceleration along the line of action (mean over the \
          planets, columns rms_rel_acc_sun_mean_m_s2 and rms_rel_acc_ring_mean_m_s2), rigid and flexible \
-         ring, one panel per planet count. Vertical lines: predicted resonance speeds, l = 1 — \
-         paper convention f_mesh = f_mode with the free-ring frequencies (dashed orange), \
-         moving-load convention (z_r ± m) f_carrier = f_mode with the coupled frequencies (red: \
-         excitable by the selection rule, grey: not), excitable system modes f_mesh = f_n \
-         (dashed green). docs/RING.md §2.",
+         ring, one panel per planet count; a marker at every sample when the speed grid is \
+         coarse. Vertical lines: of each curve's modal-force resonance map (l·f_mesh = f_mode, \
+         l = 1, the modes of the simulation's own equations at mean mesh stiffness; `gearsweep \
+         resonances --convention modal-force`), the significant resonances with the largest \
+         predicted responses, at most six per curve (flexible ring red, rigid ring blue dashed; \
+         label #mode). A peak within 3 % of a marked resonance is labelled F1, F2, … on the \
+         flexible-ring curve and f1, f2, … on the rigid-ring one, ascending in speed, as in the \
+         paper. Every other resonance in the speed range is in the first table below, the \
+         paper and moving-load conventions in the second (docs/RING.md §2).",
     );
     s12.notes = notes;
     let f12 = fig12::figures(groups);
@@ -220,7 +226,8 @@ fn fig12_section(
     }
     s12.emit(f12, figures);
     let curves = fig12::speed_curves(groups);
-    s12.html = verdict_tables(&curves);
+    s12.html = forced_tables(groups);
+    s12.html.push_str(&verdict_tables(&curves));
     s12
 }
 
@@ -260,8 +267,11 @@ fn run_section(
         "One run: rim displacement and mesh forces (paper Figs. 4–5, 8–10)",
         "The run chosen with --run, else the flexible-ring run with the largest rim_fluct_p2p_m \
          (else the run with the largest rms_rel_acc_ring_mean_m_s2). Envelope: largest and smallest \
-         sample of each mesh cycle. Spectrum marks: f_mesh and f_mesh ± m f_carrier for the ring \
-         orders m that the selection rule lets the first mesh harmonic drive.",
+         sample of each mesh cycle (grey in the mesh-force panels). Spectrum marks: f_mesh and \
+         f_mesh ± m f_carrier for the ring orders m that the selection rule lets the first mesh \
+         harmonic drive. Mesh forces: one row per mesh and planet, the first carrier revolution \
+         of the steady window beside a zoom of its first three mesh cycles (every sample \
+         marked), the rows of one mesh on one y range.",
     );
     let Some(run) = chosen else {
         sr.notes.push("skipped: the dataset has no ok run".into());
@@ -344,7 +354,75 @@ fn tolerance_section(ds: &Dataset, figures: &mut Vec<Figure>) -> Section {
     st
 }
 
-/// The tolerance figure: ECDFs of the dynamic factors and the largest load-sharing coefficients.
+/// The tolerance metrics: runs column, what it is, x-axis label.
+const TOLERANCE_METRICS: [(&str, &str, &str); 4] = [
+    (
+        "dynamic_factor_sun",
+        "dynamic factor, sun mesh",
+        "max dynamic / static sun–planet mesh force (1)",
+    ),
+    (
+        "dynamic_factor_ring",
+        "dynamic factor, ring mesh",
+        "max dynamic / static ring–planet mesh force (1)",
+    ),
+    (
+        "load_sharing_sun_max",
+        "load sharing, sun mesh",
+        "largest coefficient N max F_n / max ΣF (1)",
+    ),
+    (
+        "load_sharing_ring_max",
+        "load sharing, ring mesh",
+        "largest coefficient N max F_n / max ΣF (1)",
+    ),
+];
+
+/// The ECDF panel of one metric of one group: its own x axis, so the spread fills the panel;
+/// the title gives the range and the spread relative to the median.
+fn ecdf_panel(runs: &[&data::RunRow], col: &str, what: &str, x_label: &str, group: &str) -> Panel {
+    let mut v: Vec<(&str, f64)> = runs
+        .iter()
+        .filter_map(|r| {
+            r.f64(col)
+                .filter(|x| x.is_finite())
+                .map(|x| (r.run_id.as_str(), x))
+        })
+        .collect();
+    v.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(b.0)));
+    let count = v.len() as f64;
+    let pts: Vec<Pt> = v
+        .iter()
+        .enumerate()
+        .map(|(i, (id, x))| Pt::new(id, format!("runs:{col}"), *x, "ecdf", (i + 1) as f64 / count))
+        .collect();
+    let spread = match (v.first(), v.last()) {
+        (Some(a), Some(b)) => {
+            let med = v[v.len() / 2].1;
+            format!(
+                ": {:.4}–{:.4} (spread {:.2} %)",
+                a.1,
+                b.1,
+                100.0 * (b.1 - a.1) / med.abs().max(f64::MIN_POSITIVE)
+            )
+        }
+        _ => String::new(),
+    };
+    Panel {
+        title: format!("{group}, {what}{spread}"),
+        x_label: x_label.into(),
+        y_label: "cumulative fraction of runs (1)".into(),
+        series: vec![Series {
+            legend: false,
+            ..Series::new(format!("{what}, {group}"), 0, Style::Step, pts)
+        }],
+        y_range: Some((0.0, 1.05)),
+        ..Panel::default()
+    }
+}
+
+/// The tolerance figure: per planet count and ring model (a row) the ECDF of each metric (a
+/// column), each panel on its own x axis.
 fn tolerance_figure(ds: &Dataset) -> Option<Figure> {
     let mut groups: BTreeMap<(i64, String), Vec<&data::RunRow>> = BTreeMap::new();
     for r in ds.runs.iter().filter(|r| r.ok) {
@@ -354,74 +432,77 @@ fn tolerance_figure(ds: &Dataset) -> Option<Figure> {
     if groups.is_empty() {
         return None;
     }
-    let panel = |cols: [(&str, &str); 2], x_label: &str, title: &str| {
-        let mut series = Vec::new();
-        for (gi, ((n, model), runs)) in groups.iter().enumerate() {
-            for (ci, (col, what)) in cols.iter().enumerate() {
-                let mut v: Vec<(&str, f64)> = runs
-                    .iter()
-                    .filter_map(|r| {
-                        r.f64(col)
-                            .filter(|x| x.is_finite())
-                            .map(|x| (r.run_id.as_str(), x))
-                    })
-                    .collect();
-                v.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(b.0)));
-                let count = v.len() as f64;
-                let pts = v
-                    .iter()
-                    .enumerate()
-                    .map(|(i, (id, x))| {
-                        Pt::new(
-                            id,
-                            format!("runs:{col}"),
-                            *x,
-                            "ecdf",
-                            (i + 1) as f64 / count,
-                        )
-                    })
-                    .collect();
-                series.push(Series::new(
-                    format!("{what}, N = {n}, {model} ring"),
-                    gi * 2 + ci,
-                    Style::Step,
-                    pts,
-                ));
-            }
+    let mut panels = Vec::new();
+    for ((n, model), runs) in &groups {
+        let group = format!("N = {n}, {model}");
+        for (col, what, x_label) in TOLERANCE_METRICS {
+            panels.push(ecdf_panel(runs, col, what, x_label, &group));
         }
-        Panel {
-            title: title.into(),
-            x_label: x_label.into(),
-            y_label: "cumulative fraction of runs (1)".into(),
-            series,
-            y_range: Some((0.0, 1.05)),
-            ..Panel::default()
-        }
-    };
+    }
     Some(Figure {
         name: "tolerance".into(),
-        title: "Tolerance study: distributions over the sampled errors".into(),
-        panels: vec![
-            panel(
-                [
-                    ("dynamic_factor_sun", "sun–planet"),
-                    ("dynamic_factor_ring", "ring–planet"),
-                ],
-                "dynamic load factor, max dynamic / static mesh force (1)",
-                "dynamic load factor",
-            ),
-            panel(
-                [
-                    ("load_sharing_sun_max", "sun–planet"),
-                    ("load_sharing_ring_max", "ring–planet"),
-                ],
-                "largest load-sharing coefficient N max F_n / max ΣF (1)",
-                "load-sharing coefficient",
-            ),
-        ],
+        title: "Tolerance study: distributions over the sampled errors (one panel per planet count, ring model and metric)".into(),
+        panels,
         cols: 2,
-        panel_size: (700, 460),
+        panel_size: (640, 330),
     })
+}
+
+/// Per Fig. 12 curve: every modal-force resonance in its speed range, whether it is marked,
+/// the peak it matched and that peak's label.
+fn forced_tables(groups: &[fig12::PanelGroup]) -> String {
+    let mut h = String::new();
+    for g in groups {
+        for (mesh, col, _) in fig12::MESHES {
+            for c in fig12::forced_curves(g, mesh, col) {
+                if c.matches.is_empty() {
+                    continue;
+                }
+                let _ = write!(
+                    h,
+                    "<h3>{}, {} ring, {mesh} mesh: modal-force resonances (l = 1) in the swept \
+                     speeds</h3>\n<table><tr><th>peak</th><th>mode</th><th>class</th>\
+                     <th>f (Hz)</th><th>ring orders</th><th>predicted (rpm)</th>\
+                     <th>response share</th><th>significant</th><th>marked</th>\
+                     <th>peak (rpm)</th><th>difference</th></tr>\n",
+                    html_escape(&c.panel),
+                    html_escape(&c.ring_model),
+                );
+                for m in &c.matches {
+                    h.push_str(&forced_row(m));
+                }
+                h.push_str("</table>\n");
+            }
+        }
+    }
+    h
+}
+
+fn forced_row(m: &fig12::ForcedMatch) -> String {
+    let r = &m.row;
+    let orders: Vec<String> = r
+        .ring_orders
+        .iter()
+        .map(|o| format!("m={} {:.0} %", o.order, 100.0 * o.share))
+        .collect();
+    let (peak, diff) = match m.peak {
+        Some((p, d)) => (format!("{}", p.x), format!("{:+.2} %", 100.0 * d)),
+        None => (String::new(), String::new()),
+    };
+    let yes = |b: bool| if b { "yes" } else { "no" };
+    format!(
+        "<tr><td>{}</td><td>{}</td><td>{}</td><td>{:.2}</td><td>{}</td><td>{:.1}</td>\
+         <td>{:.3}</td><td>{}</td><td>{}</td><td>{peak}</td><td>{diff}</td></tr>\n",
+        m.label.as_deref().unwrap_or(""),
+        html_escape(&fig12::row_label(r)),
+        r.class.as_str(),
+        r.frequency_hz,
+        orders.join(", "),
+        r.sun_speed_rpm,
+        r.response_share,
+        yes(r.significant),
+        yes(m.marked),
+    )
 }
 
 fn verdict_tables(curves: &[fig12::CurveAnalysis]) -> String {

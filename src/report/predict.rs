@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use crate::model::ring::RingMode;
 use crate::model::system::System;
 use crate::post::resonance::{self, Convention, MapSet, Resonance, SystemMode};
+use crate::post::resonance_forces::ForcedMap;
 use crate::post::resonance_map::{self, MapModes};
 use crate::solve::modal::ModeClass;
 use crate::source::SourceMap;
@@ -114,6 +115,10 @@ pub struct Predictions {
     pub moving_load: Vec<Resonance>,
     /// System-mode resonances l·f_mesh = f_n, l = 1.
     pub system: Vec<Resonance>,
+    /// The modal-force maps (l = 1, `gearsweep resonances --convention modal-force --ring R`)
+    /// of the ring models the panel draws, by ring model (`rigid`, `modal`); a model whose map
+    /// failed is missing (the notes say why).
+    pub forced: Vec<(String, ForcedMap)>,
 }
 
 impl Predictions {
@@ -161,7 +166,22 @@ pub fn predict(sys: &System, plan: &Plan) -> Result<Predictions, String> {
         paper,
         moving_load,
         system,
+        forced: Vec::new(),
     })
+}
+
+/// The modal-force map (l = 1) of the plan's system with `sets` and `ring.model = ring`: the
+/// resonances ranked by the response the real mesh excitation predicts
+/// (`post::resonance_forces`).
+pub fn forced_map(
+    plan: &Plan,
+    sets: &[(String, toml::Value)],
+    ring: &str,
+) -> Result<ForcedMap, String> {
+    let mut sets = sets.to_vec();
+    sets.push(("ring.model".into(), toml::Value::String(ring.into())));
+    let sys = system_with(plan, &sets)?;
+    ForcedMap::new(&sys, 1, &crate::solve::run::Caches::new()).map_err(|e| e.to_string())
 }
 
 /// Name of a lumped mode class for labels.

@@ -11,7 +11,7 @@ use crate::sweep::tables::TableKind;
 
 use super::ReportError;
 use super::data::{ChannelRow, Dataset, RunRow};
-use super::plot::{Figure, Mark, Panel, Pt, Series, Style};
+use super::plot::{Figure, GREY, Mark, Panel, Pt, Series, Style};
 use super::predict::Predictions;
 
 /// Pick the run: `wanted` (a run id or a unique prefix of one), else the flexible-ring ok run
@@ -266,10 +266,13 @@ pub fn figures(
     } else {
         figs.push(Figure {
             name: "run-mesh-forces".into(),
-            title: "Dynamic mesh force of every branch over one carrier revolution (cf. paper Figs. 4–5)".into(),
+            title: format!(
+                "{}: dynamic mesh force of every branch, one carrier revolution and a zoom (cf. paper Figs. 4–5)",
+                h.head
+            ),
             panels,
-            cols: 1,
-            panel_size: (1200, 400),
+            cols: 2,
+            panel_size: (700, 260),
         });
     }
     figs
@@ -414,44 +417,95 @@ fn rim_figure(
     }
 }
 
-/// Mesh forces of every branch over one carrier revolution: one panel per mesh with series.
+/// The series of a carrier-revolution panel: the samples and their envelope (largest and
+/// smallest sample of each mesh cycle), which shows the modulation that the dense band hides.
+fn rev_series(planet: i64, color: usize, all: &[Pt], up: &[Pt], down: &[Pt]) -> Vec<Series> {
+    // No legend: the panel's title names the planet, the section's text the envelope (a
+    // legend box would have no free corner over the dense band).
+    let quiet = |label: String, color: usize, style: Style, pts: &[Pt]| Series {
+        legend: false,
+        ..Series::new(label, color, style, pts.to_vec())
+    };
+    vec![
+        // Thin: a thick polyline through a dense zig-zag draws miter spikes.
+        quiet(format!("planet {planet}"), color, Style::Thin, all),
+        quiet("envelope max".into(), GREY, Style::Line, up),
+        quiet("envelope min".into(), GREY, Style::Line, down),
+    ]
+}
+
+/// Mesh cycles shown in the zoom beside each carrier-revolution view.
+pub const ZOOM_MESH_CYCLES: f64 = 3.0;
+
+/// Mesh forces: per mesh and planet a row of two panels, the first carrier revolution of the
+/// steady window (min–max decimated) and a zoom of its first [`ZOOM_MESH_CYCLES`] mesh cycles
+/// with every sample marked. One planet per panel, so no planet's curve covers another's; the
+/// panels of one mesh share their y range, so the planets compare at a glance.
 fn mesh_force_panels(h: &RunHead<'_>, sig: &RunSignals) -> Vec<Panel> {
     let mut panels = Vec::new();
     for (ch, what) in [("force_sun", "sun–planet"), ("force_ring", "ring–planet")] {
-        let mut series = Vec::new();
         let mut rows: Vec<&ChannelRow> = sig.series.iter().filter(|c| c.channel == ch).collect();
         rows.sort_by_key(|c| c.planet);
+        let mut mesh_panels = Vec::new();
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for c in rows {
             let Some(&t0) = c.x.first() else { continue };
-            let idx: Vec<usize> = (0..c.x.len())
-                .filter(|&i| c.x[i] - t0 <= 1.0 / h.f_c)
-                .collect();
-            let vals: Vec<f64> = idx.iter().map(|&i| c.values[i]).collect();
+            let window = |span: f64| -> Vec<usize> {
+                (0..c.x.len()).filter(|&i| c.x[i] - t0 <= span).collect()
+            };
+            let rev = window(1.0 / h.f_c);
+            let vals: Vec<f64> = rev.iter().map(|&i| c.values[i]).collect();
+            for v in &vals {
+                lo = lo.min(*v);
+                hi = hi.max(*v);
+            }
             let keep: Vec<usize> = minmax_indices(&vals, 4000)
                 .into_iter()
-                .map(|k| idx[k])
+                .map(|k| rev[k])
                 .collect();
-            series.push(Series::new(
-                format!("planet {}", c.planet + 1),
-                c.planet as usize,
-                // Thin: a thick polyline through a dense zig-zag draws miter spikes.
-                Style::Thin,
-                series_pts(h.id, sig.series_src, c, &keep, 1.0),
-            ));
-        }
-        if !series.is_empty() {
-            panels.push(Panel {
+            let zoom = window(ZOOM_MESH_CYCLES / h.f_mesh);
+            let rev_t: Vec<f64> = rev.iter().map(|&i| c.x[i]).collect();
+            let (up, down) = envelope(&rev_t, &vals, h.f_mesh);
+            let (up, down): (Vec<usize>, Vec<usize>) = (
+                up.iter().map(|&k| rev[k]).collect(),
+                down.iter().map(|&k| rev[k]).collect(),
+            );
+            let planet = c.planet + 1;
+            let color = c.planet as usize;
+            let pts = |idx: &[usize]| series_pts(h.id, sig.series_src, c, idx, 1.0);
+            mesh_panels.push(Panel {
                 title: format!(
-                    "{}: {what} mesh force per branch, one carrier revolution ({:.4} s)",
-                    h.head,
+                    "planet {planet}, {what} mesh: one carrier revolution ({:.4} s)",
                     1.0 / h.f_c
                 ),
                 x_label: "time t (s)".into(),
-                y_label: format!("dynamic {what} mesh force (N)"),
-                series,
+                y_label: format!("dynamic {what} force (N)"),
+                series: rev_series(planet, color, &pts(&keep), &pts(&up), &pts(&down)),
+                ..Panel::default()
+            });
+            mesh_panels.push(Panel {
+                title: format!(
+                    "planet {planet}, {what} mesh: first {ZOOM_MESH_CYCLES} mesh cycles"
+                ),
+                x_label: "time t (s)".into(),
+                y_label: format!("dynamic {what} force (N)"),
+                series: vec![Series {
+                    legend: false,
+                    ..Series::new(
+                        format!("planet {planet}, zoom"),
+                        color,
+                        Style::LinePoints,
+                        pts(&zoom),
+                    )
+                }],
                 ..Panel::default()
             });
         }
+        let pad = 0.04 * (hi - lo).max(f64::MIN_POSITIVE);
+        for p in &mut mesh_panels {
+            p.y_range = Some((lo - pad, hi + pad));
+        }
+        panels.extend(mesh_panels);
     }
     panels
 }

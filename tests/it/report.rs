@@ -305,42 +305,148 @@ fn check_links(rep: &Path) -> Vec<String> {
     links
 }
 
+/// The SVG and the PNG of a figure: the PNG is the SVG rendered (same pixel size, decodes as
+/// PNG) and shows something.
 fn check_images(rep: &Path, name: &str) {
     let svg = std::fs::read_to_string(rep.join(format!("{name}.svg"))).unwrap();
     assert!(svg.contains("<svg") && svg.len() > 2000, "{name}.svg");
     assert!(!svg.contains("http://") || svg.contains("http://www.w3.org/2000/svg"));
+    let attr = |a: &str| -> u32 {
+        let i = svg.find(&format!("{a}=\"")).unwrap() + a.len() + 2;
+        svg[i..i + svg[i..].find('"').unwrap()].parse().unwrap()
+    };
     let png = std::fs::read(rep.join(format!("{name}.png"))).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}.png");
     assert!(png.len() > 5000, "{name}.png is {} bytes", png.len());
+    let be = |i: usize| u32::from_be_bytes(png[i..i + 4].try_into().unwrap());
+    assert_eq!(
+        (be(16), be(20)),
+        (attr("width"), attr("height")),
+        "{name}.png is not the SVG's size"
+    );
 }
 
-/// The resonance speeds `gearsweep resonances` gives for the paper set with `planets`
-/// planets, by (mode, harmonic, sign).
-fn resonance_speeds(planets: u32, convention: &str) -> HashMap<(String, u64, i64), f64> {
-    let v = run_json(&[
-        "resonances",
-        &paper(),
-        "--planets",
-        &planets.to_string(),
-        "--convention",
-        convention,
-        "--json",
+/// The modal-force map of the report test's system (the paper set with the sweep's cheap
+/// solver settings and `ring.model = RING`), as `gearsweep resonances --convention
+/// modal-force --ring RING` computes it: its rows (l = 1).
+fn forced_rows(ring: &str) -> Vec<gearsweep::post::resonance_forces::ForcedRow> {
+    let ring = format!("\"{ring}\"");
+    let sys = paper_system(&[
+        ("ring.model", &ring),
+        ("solver.transient_decay", "0.5"),
+        ("solver.steps_per_mesh_cycle", "8"),
+        ("solver.steps_per_mode_period", "3"),
     ]);
-    v["resonances"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| {
-            (
-                (
-                    r["mode"].as_str().unwrap().to_string(),
-                    r["harmonic"].as_u64().unwrap(),
-                    r["sign"].as_i64().unwrap(),
-                ),
-                r["sun_speed_rpm"].as_f64().unwrap(),
-            )
-        })
-        .collect()
+    gearsweep::post::resonance_forces::ForcedMap::new(
+        &sys,
+        1,
+        &gearsweep::solve::run::Caches::new(),
+    )
+    .unwrap()
+    .resonances
+}
+
+/// The Fig. 12 marks are, per curve, exactly the significant modal-force resonances inside the
+/// swept speeds with the largest predicted responses (at most 6), at the map's speeds; a peak
+/// label F… / f… sits on a curve point within 3 % of one of them.
+fn check_forced_marks(rep: &Path, speeds: std::ops::RangeInclusive<f64>) {
+    for f in ["fig12-external", "fig12-internal"] {
+        let rows = read_csv(&rep.join(format!("{f}.csv")));
+        for ring in ["rigid", "modal"] {
+            let map = forced_rows(ring);
+            let mut want: Vec<&gearsweep::post::resonance_forces::ForcedRow> = map
+                .iter()
+                .filter(|r| r.significant && speeds.contains(&r.sun_speed_rpm))
+                .collect();
+            want.sort_by(|a, b| b.response_m.total_cmp(&a.response_m));
+            want.truncate(6);
+            let prefix = format!("model:modal-force:{ring}:");
+            let got: Vec<&Row> = rows.iter().filter(|r| r.x_src.starts_with(&prefix)).collect();
+            assert_eq!(got.len(), want.len(), "{f} {ring}: marks");
+            for w in &want {
+                let src = format!("{prefix}{}:l{}", w.mode, w.harmonic);
+                let g = got
+                    .iter()
+                    .find(|r| r.x_src == src)
+                    .unwrap_or_else(|| panic!("{f}: no mark {src}"));
+                // Same code and inputs; the eigen-solution agrees to round-off.
+                assert!(rel(g.x, w.sun_speed_rpm) < 1e-12, "{src}: {} vs {}", g.x, w.sun_speed_rpm);
+            }
+        }
+        for p in rows.iter().filter(|r| r.series.contains("peak matched")) {
+            let ring = if p.series.starts_with("rigid") { "rigid" } else { "modal" };
+            let near = rows.iter().any(|m| {
+                m.x_src.starts_with(&format!("model:modal-force:{ring}:")) && rel(p.x, m.x) <= 0.03
+            });
+            assert!(near, "{f}: peak at {} rpm matches no mark", p.x);
+        }
+    }
+}
+
+/// The mesh-force figure: one planet per panel (no planet's curve covers another's), every
+/// planet of both meshes there, in pairs (carrier revolution, zoom of a few mesh cycles) of the
+/// same planet, the zoom inside the revolution's time span.
+fn check_mesh_force_panels(rep: &Path, planets: i64) {
+    let rows = read_csv(&rep.join("run-mesh-forces.csv"));
+    let mut by_panel: std::collections::BTreeMap<usize, Vec<&Row>> = Default::default();
+    for r in &rows {
+        by_panel.entry(r.panel.parse().unwrap()).or_default().push(r);
+    }
+    assert_eq!(by_panel.len() as i64, 4 * planets, "2 meshes × N planets × 2 views");
+    let who = |rs: &[&Row]| -> (String, i64) {
+        let mut set: Vec<(String, i64)> = rs
+            .iter()
+            .map(|r| {
+                let p: Vec<&str> = r.y_src.split(':').collect();
+                (p[1].to_string(), p[2].parse().unwrap())
+            })
+            .collect();
+        set.sort();
+        set.dedup();
+        assert_eq!(set.len(), 1, "a panel shows one planet of one mesh: {set:?}");
+        set.remove(0)
+    };
+    let mut seen = Vec::new();
+    for pair in by_panel.values().collect::<Vec<_>>().chunks(2) {
+        let (rev, zoom) = (pair[0], pair[1]);
+        assert_eq!(who(rev), who(zoom), "the zoom beside a revolution is the same planet");
+        let t_end = rev.iter().map(|r| r.x).fold(f64::MIN, f64::max);
+        let z_end = zoom.iter().map(|r| r.x).fold(f64::MIN, f64::max);
+        assert!(z_end < 0.2 * t_end.max(1e-9) + rev[0].x, "zoom is a few mesh cycles");
+        seen.push(who(rev));
+    }
+    for ch in ["force_ring", "force_sun"] {
+        for p in 0..planets {
+            assert!(seen.contains(&(ch.to_string(), p)), "{ch} planet {p} missing");
+        }
+    }
+}
+
+/// The legend of every panel of every figure of the report of `data` covers no data point and
+/// no line between two (the layout each panel was drawn with, on the dataset's real curves).
+fn check_legends(data: &Path) {
+    use gearsweep::report::{data::Dataset, fig12, plot, predict};
+    let ds = Dataset::open(data).unwrap();
+    let plan = predict::locate_plan(&ds, None).ok();
+    let groups = fig12::panels(&ds, plan.as_ref(), &mut Vec::new());
+    let mut figs = fig12::figures(&groups);
+    figs.extend(fig12::table5_figure(&fig12::table5(&groups)));
+    assert!(!figs.is_empty());
+    let mut legends = 0;
+    for f in &figs {
+        let (_, layouts) = plot::draw_svg(f).unwrap();
+        for (p, l) in f.panels.iter().zip(&layouts) {
+            let Some(rect) = l.legend else { continue };
+            legends += 1;
+            assert!(
+                !plot::obstacles(p).hit(&l.mapping(), &rect, 0.0),
+                "{} / {}: the legend covers data",
+                f.name,
+                p.title
+            );
+        }
+    }
+    assert!(legends >= 2, "{legends} legends checked");
 }
 
 /// Speed sweep with time series: Fig. 12 panels, the run figures and the Campbell diagram; all
@@ -379,48 +485,20 @@ fn report_on_a_small_speed_sweep() {
     assert!(html.contains("not a tolerance sweep"), "tolerance note");
     let d = read_data(&data);
     let checked = check_csvs(&rep, &d, "timeseries");
-    // Fig. 12: 2 ring models × 3 speeds, x and y each.
-    assert_eq!(checked["fig12-external"], 12);
-    assert_eq!(checked["fig12-internal"], 12);
+    // Fig. 12: 2 ring models × 3 speeds, x and y each, and each labelled peak's point again.
+    for f in ["fig12-external", "fig12-internal"] {
+        let rows = read_csv(&rep.join(format!("{f}.csv")));
+        let peaks = rows
+            .iter()
+            .filter(|r| r.series.contains("peak matched"))
+            .count();
+        assert_eq!(checked[f], 12 + 2 * peaks, "{f}");
+    }
     assert!(checked["run-rim"] > 100, "{checked:?}");
     assert!(checked["run-mesh-forces"] > 100, "{checked:?}");
-
-    // The marks are the resonance map's speeds (both conventions), the spectrum marks f_mesh.
-    let paper_map = resonance_speeds(3, "paper");
-    let ml_map = resonance_speeds(3, "moving-load");
-    let mut marks = 0;
-    for r in read_csv(&rep.join("fig12-external.csv")) {
-        let p: Vec<&str> = r.x_src.split(':').collect();
-        let want = match p.as_slice() {
-            ["model", "paper", mode, l] => {
-                paper_map[&(mode.to_string(), l[1..].parse().unwrap(), 0)]
-            }
-            ["model", "moving-load", mode, l, s] => {
-                ml_map[&(
-                    mode.to_string(),
-                    l[1..].parse().unwrap(),
-                    s[1..].parse().unwrap(),
-                )]
-            }
-            ["model", "system", mode, l] => {
-                paper_map[&(mode.to_string(), l[1..].parse().unwrap(), 0)]
-            }
-            _ => continue,
-        };
-        assert!(r.series.starts_with("mark "), "{}", r.series);
-        // Same map code; the coupled eigen-solution of the report's system (base table + the
-        // sweep's [set]) and of the CLI's (the system file) agree to round-off, not bit for bit.
-        assert!(rel(r.x, want) < 1e-12, "{}: {} vs {want}", r.x_src, r.x);
-        assert!(
-            (3000.0..=3800.0).contains(&r.x),
-            "mark outside the curve: {}",
-            r.x
-        );
-        marks += 1;
-    }
-    // Between 3000 and 3800 rpm the paper convention puts NC-up (3352.5), 7ND (3448.3),
-    // C1 (3575.7) and NC-down (3627.2).
-    assert!(marks >= 4, "{marks} marks");
+    check_forced_marks(&rep, 3000.0..=3800.0);
+    check_mesh_force_panels(&rep, 3);
+    check_legends(&data);
     let rim = read_csv(&rep.join("run-rim.csv"));
     let chosen = &rim.iter().find(|r| !r.run_id.is_empty()).unwrap().run_id;
     let f_mesh = d.runs[&(chosen.clone(), "f_mesh_hz".to_string())];
@@ -586,6 +664,18 @@ fn report_on_a_tolerance_sweep() {
     let checked = check_csvs(&rep, &read_data(&data), "");
     // 4 metrics × 5 runs.
     assert_eq!(checked["tolerance"], 20);
+    // One panel per metric (one group: N = 3, the system's ring), one series each: every
+    // distribution on its own x axis.
+    let rows = read_csv(&rep.join("tolerance.csv"));
+    let mut panels: Vec<(&str, &str, &str)> = rows
+        .iter()
+        .map(|r| (r.panel.as_str(), r.series.as_str(), r.x_src.as_str()))
+        .collect();
+    panels.sort();
+    panels.dedup();
+    assert_eq!(panels.len(), 4, "{panels:?}");
+    let ps: std::collections::BTreeSet<&str> = panels.iter().map(|p| p.0).collect();
+    assert_eq!(ps.len(), 4, "one metric per panel: {panels:?}");
     let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
     assert!(
         html.contains("three or more sun speeds"),
