@@ -195,10 +195,15 @@ fn ring_label(model: &str) -> String {
     }
 }
 
-/// Resonances marked per curve: the significant rows of the curve's modal-force map inside its
-/// speed range with the largest predicted responses (the rest are in the table below the
-/// figure).
+/// Resonances marked per curve: the rows of the curve's modal-force map inside its speed range
+/// with the largest predicted responses, at least [`MARKED_MIN_SHARE`] of the map's largest
+/// (the rest are in the table below the figure).
 pub const MARKED_PER_CURVE: usize = 6;
+
+/// Smallest predicted response, as a share of the map's largest, of a marked resonance: 2 %
+/// (the map's "significant" is 10 %; a curve's speed range may hold none of those while its
+/// peaks come from resonances of a few per cent).
+pub const MARKED_MIN_SHARE: f64 = 0.02;
 
 /// A curve with at most this many speeds is drawn with a marker at every sample (the grid is
 /// coarse: a line alone would suggest values between the samples).
@@ -209,8 +214,8 @@ pub const MARKERS_UP_TO: usize = 100;
 pub struct ForcedMatch {
     /// The map's row (l = 1).
     pub row: ForcedRow,
-    /// Marked in the figure: significant and among the [`MARKED_PER_CURVE`] largest
-    /// predicted responses of the curve's speed range.
+    /// Marked in the figure: among the [`MARKED_PER_CURVE`] largest predicted responses of the
+    /// curve's speed range, at least [`MARKED_MIN_SHARE`] of the map's largest.
     pub marked: bool,
     /// The nearest peak within 3 % and the relative difference (peak − predicted)/predicted.
     pub peak: Option<(Peak, f64)>,
@@ -231,7 +236,9 @@ pub fn forced_matches(map: &ForcedMap, x: &[f64], y: &[f64], prefix: &str) -> Ve
         .iter()
         .filter(|r| r.sun_speed_rpm >= lo && r.sun_speed_rpm <= hi)
         .collect();
-    let mut ranked: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].significant).collect();
+    let mut ranked: Vec<usize> = (0..rows.len())
+        .filter(|&i| rows[i].response_share >= MARKED_MIN_SHARE)
+        .collect();
     ranked.sort_by(|&a, &b| rows[b].response_m.total_cmp(&rows[a].response_m));
     ranked.truncate(MARKED_PER_CURVE);
     let pk = peaks::find_peaks(x, y, peaks::DEFAULT_MIN_REL_PROMINENCE);

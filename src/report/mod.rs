@@ -205,8 +205,8 @@ fn fig12_section(
          ring, one panel per planet count; a marker at every sample when the speed grid is \
          coarse. Vertical lines: of each curve's modal-force resonance map (l·f_mesh = f_mode, \
          l = 1, the modes of the simulation's own equations at mean mesh stiffness; `gearsweep \
-         resonances --convention modal-force`), the significant resonances with the largest \
-         predicted responses, at most six per curve (flexible ring red, rigid ring blue dashed; \
+         resonances --convention modal-force`), the resonances with the largest predicted \
+         responses, at most six per curve and each at least 2 % of the map's largest (flexible ring red, rigid ring blue dashed; \
          label #mode). A peak within 3 % of a marked resonance is labelled F1, F2, … on the \
          flexible-ring curve and f1, f2, … on the rigid-ring one, ascending in speed, as in the \
          paper. Every other resonance in the speed range is in the first table below, the \

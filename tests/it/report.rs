@@ -346,8 +346,9 @@ fn forced_rows(ring: &str) -> Vec<gearsweep::post::resonance_forces::ForcedRow> 
     .resonances
 }
 
-/// The Fig. 12 marks are, per curve, exactly the significant modal-force resonances inside the
-/// swept speeds with the largest predicted responses (at most 6), at the map's speeds; a peak
+/// The Fig. 12 marks are, per curve, exactly the modal-force resonances inside the swept speeds
+/// with the largest predicted responses (at most 6, each ≥ 2 % of the map's largest), at the
+/// map's speeds; a peak
 /// label F… / f… sits on a curve point within 3 % of one of them.
 fn check_forced_marks(rep: &Path, speeds: std::ops::RangeInclusive<f64>) {
     for f in ["fig12-external", "fig12-internal"] {
@@ -356,7 +357,7 @@ fn check_forced_marks(rep: &Path, speeds: std::ops::RangeInclusive<f64>) {
             let map = forced_rows(ring);
             let mut want: Vec<&gearsweep::post::resonance_forces::ForcedRow> = map
                 .iter()
-                .filter(|r| r.significant && speeds.contains(&r.sun_speed_rpm))
+                .filter(|r| r.response_share >= 0.02 && speeds.contains(&r.sun_speed_rpm))
                 .collect();
             want.sort_by(|a, b| b.response_m.total_cmp(&a.response_m));
             want.truncate(6);
@@ -410,9 +411,12 @@ fn check_mesh_force_panels(rep: &Path, planets: i64) {
     for pair in by_panel.values().collect::<Vec<_>>().chunks(2) {
         let (rev, zoom) = (pair[0], pair[1]);
         assert_eq!(who(rev), who(zoom), "the zoom beside a revolution is the same planet");
+        let t0 = rev.iter().map(|r| r.x).fold(f64::MAX, f64::min);
         let t_end = rev.iter().map(|r| r.x).fold(f64::MIN, f64::max);
         let z_end = zoom.iter().map(|r| r.x).fold(f64::MIN, f64::max);
-        assert!(z_end < 0.2 * t_end.max(1e-9) + rev[0].x, "zoom is a few mesh cycles");
+        // 3 mesh cycles of a revolution of z_r = 162 mesh cycles: 2 % of it.
+        assert!(z_end - t0 < 0.2 * (t_end - t0), "the zoom is a few mesh cycles");
+        assert!(zoom.len() >= 6, "the zoom shows its samples");
         seen.push(who(rev));
     }
     for ch in ["force_ring", "force_sun"] {
