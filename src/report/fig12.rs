@@ -375,7 +375,10 @@ fn curve_drawing(c: &ForcedCurve, i: usize) -> (Vec<Series>, Vec<Mark>) {
         marks.push(Mark {
             run_id: String::new(),
             x: r.sun_speed_rpm,
-            src: format!("model:modal-force:{}:{}:l{}", c.ring_model, r.mode, r.harmonic),
+            src: format!(
+                "model:modal-force:{}:{}:l{}",
+                c.ring_model, r.mode, r.harmonic
+            ),
             label: match &m.label {
                 Some(l) => format!("{l} {}", row_label(r)),
                 None => row_label(r),
@@ -585,12 +588,7 @@ pub fn table5_figure(t: &[(String, Vec<Table5Cell>)]) -> Option<Figure> {
                     )
                 })
                 .collect();
-            paper_series.push(Series::new(
-                format!("N = {n} (paper)"),
-                k,
-                Style::Bars,
-                pts,
-            ));
+            paper_series.push(Series::new(format!("N = {n} (paper)"), k, Style::Bars, pts));
         }
         let pts: Vec<Pt> = cells
             .iter()

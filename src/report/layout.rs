@@ -117,7 +117,10 @@ impl Obstacles {
     fn y_max(&self) -> Option<f64> {
         let lines = self.lines.iter().flatten().map(|p| p.1);
         let areas = self.areas.iter().flat_map(|(a, b)| [a.1, b.1]);
-        lines.chain(areas).filter(|y| y.is_finite()).reduce(f64::max)
+        lines
+            .chain(areas)
+            .filter(|y| y.is_finite())
+            .reduce(f64::max)
     }
 
     /// Whether any obstacle meets `r` (pixels, through `m`), with `pad` px of clearance (a
@@ -162,7 +165,12 @@ pub struct LegendPlace {
 /// corners, then the middles of the top, bottom, right and left edges, that covers no data and
 /// no label (`labels`, px); else the first that covers no data; else the top right corner with
 /// the y range raised so that all data lie below the box.
-pub fn place_legend(m: Mapping, size: (f64, f64), data: &Obstacles, labels: &[Rect]) -> LegendPlace {
+pub fn place_legend(
+    m: Mapping,
+    size: (f64, f64),
+    data: &Obstacles,
+    labels: &[Rect],
+) -> LegendPlace {
     let (w, h) = (size.0, size.1);
     let (l, r) = (INSET, m.w - 1.0 - INSET - w);
     let (t, b) = (INSET, m.h - 1.0 - INSET - h);

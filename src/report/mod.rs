@@ -394,7 +394,15 @@ fn ecdf_panel(runs: &[&data::RunRow], col: &str, what: &str, x_label: &str, grou
     let pts: Vec<Pt> = v
         .iter()
         .enumerate()
-        .map(|(i, (id, x))| Pt::new(id, format!("runs:{col}"), *x, "ecdf", (i + 1) as f64 / count))
+        .map(|(i, (id, x))| {
+            Pt::new(
+                id,
+                format!("runs:{col}"),
+                *x,
+                "ecdf",
+                (i + 1) as f64 / count,
+            )
+        })
         .collect();
     let spread = match (v.first(), v.last()) {
         (Some(a), Some(b)) => {

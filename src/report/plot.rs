@@ -574,7 +574,9 @@ fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &Panel,
 ) -> Result<PanelLayout, String> {
-    let body = area.titled(&p.title, ("sans-serif", TITLE_FONT)).map_err(e)?;
+    let body = area
+        .titled(&p.title, ("sans-serif", TITLE_FONT))
+        .map_err(e)?;
     let dims = plot_dims(body.dim_in_pixel());
     let (legend, (x0, x1), (y0, y1)) = panel_layout(p, dims);
     let mut chart = ChartBuilder::on(&body)
@@ -609,7 +611,11 @@ fn draw_panel<DB: DrawingBackend>(
         ));
     }
     if let Some(r) = legend {
-        draw_legend(&chart.plotting_area().strip_coord_spec(), &legend_entries(p), r)?;
+        draw_legend(
+            &chart.plotting_area().strip_coord_spec(),
+            &legend_entries(p),
+            r,
+        )?;
     }
     Ok(PanelLayout {
         dims,
@@ -722,7 +728,9 @@ fn draw_tag<DB: DrawingBackend>(
     };
     let r = tag_box(s, t, m.px(last));
     let pa = chart.plotting_area().strip_coord_spec();
-    let font = ("sans-serif", LABEL_FONT).into_font().color(&color(s.color));
+    let font = ("sans-serif", LABEL_FONT)
+        .into_font()
+        .color(&color(s.color));
     pa.draw(&Text::new(t.clone(), (r.x0 as i32, r.y0 as i32), font))
         .map_err(e)
 }
@@ -752,8 +760,12 @@ fn draw_marks<DB: DrawingBackend>(
             .into_font()
             .transform(FontTransform::Rotate90)
             .color(&color(m.color));
-        pa.draw(&Text::new(m.label.clone(), (r.x1 as i32, r.y0 as i32), font))
-            .map_err(e)?;
+        pa.draw(&Text::new(
+            m.label.clone(),
+            (r.x1 as i32, r.y0 as i32),
+            font,
+        ))
+        .map_err(e)?;
     }
     Ok(())
 }
@@ -766,10 +778,16 @@ fn draw_legend<DB: DrawingBackend>(
 ) -> Result<(), String> {
     let (x0, y0) = (r.x0.round() as i32, r.y0.round() as i32);
     let (x1, y1) = (r.x1.round() as i32, r.y1.round() as i32);
-    pa.draw(&Rectangle::new([(x0, y0), (x1, y1)], WHITE.mix(0.9).filled()))
-        .map_err(e)?;
-    pa.draw(&Rectangle::new([(x0, y0), (x1, y1)], RGBColor(150, 150, 150)))
-        .map_err(e)?;
+    pa.draw(&Rectangle::new(
+        [(x0, y0), (x1, y1)],
+        WHITE.mix(0.9).filled(),
+    ))
+    .map_err(e)?;
+    pa.draw(&Rectangle::new(
+        [(x0, y0), (x1, y1)],
+        RGBColor(150, 150, 150),
+    ))
+    .map_err(e)?;
     for (i, (label, ci, sw)) in entries.iter().enumerate() {
         let c = color(*ci);
         let yc = y0 + (LEGEND_PAD + ROW_H * (i as f64 + 0.5)) as i32;
@@ -795,7 +813,12 @@ fn draw_legend<DB: DrawingBackend>(
                 let xm = (sx0 + sx1) / 2;
                 let v = vec![(xm, yc - 7), (xm, yc + 7)];
                 if dashed {
-                    pa.draw(&DashedPathElement::new(v.into_iter(), 3, 3, c.stroke_width(2)))
+                    pa.draw(&DashedPathElement::new(
+                        v.into_iter(),
+                        3,
+                        3,
+                        c.stroke_width(2),
+                    ))
                 } else {
                     pa.draw(&PathElement::new(v, c.stroke_width(2)))
                 }
@@ -834,7 +857,14 @@ mod tests {
         let xy: Vec<(f64, f64)> = (5..=70)
             .map(|i| {
                 let x = f64::from(i) * 100.0;
-                (x, if x >= 6000.0 { 8000.0 } else { 2000.0 + x / 3.0 })
+                (
+                    x,
+                    if x >= 6000.0 {
+                        8000.0
+                    } else {
+                        2000.0 + x / 3.0
+                    },
+                )
             })
             .collect();
         let fig = Figure {

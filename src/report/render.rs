@@ -65,8 +65,11 @@ mod tests {
             let root = SVGBackend::with_string(&mut svg, (200, 200)).into_drawing_area();
             root.fill(&WHITE).unwrap();
             for y in [40, 61] {
-                root.draw(&PathElement::new(vec![(10, y), (190, y)], BLACK.stroke_width(2)))
-                    .unwrap();
+                root.draw(&PathElement::new(
+                    vec![(10, y), (190, y)],
+                    BLACK.stroke_width(2),
+                ))
+                .unwrap();
             }
             // Slope 3/4: cos θ = 0.8.
             root.draw(&PathElement::new(
@@ -82,7 +85,10 @@ mod tests {
             let horiz: f64 = col[30..75].iter().sum();
             assert!((horiz - 4.0).abs() < 0.1, "x = {x}: two lines sum {horiz}");
             let rows_full = col[30..75].iter().filter(|&&d| d > 0.95).count();
-            assert_eq!(rows_full, 4, "x = {x}: each horizontal line covers 2 full rows");
+            assert_eq!(
+                rows_full, 4,
+                "x = {x}: each horizontal line covers 2 full rows"
+            );
             let diag: f64 = col[80..].iter().sum();
             assert!((diag - 2.5).abs() < 0.1, "x = {x}: diagonal sums {diag}");
         }

@@ -362,7 +362,10 @@ fn check_forced_marks(rep: &Path, speeds: std::ops::RangeInclusive<f64>) {
             want.sort_by(|a, b| b.response_m.total_cmp(&a.response_m));
             want.truncate(6);
             let prefix = format!("model:modal-force:{ring}:");
-            let got: Vec<&Row> = rows.iter().filter(|r| r.x_src.starts_with(&prefix)).collect();
+            let got: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.x_src.starts_with(&prefix))
+                .collect();
             assert_eq!(got.len(), want.len(), "{f} {ring}: marks");
             for w in &want {
                 let src = format!("{prefix}{}:l{}", w.mode, w.harmonic);
@@ -371,11 +374,20 @@ fn check_forced_marks(rep: &Path, speeds: std::ops::RangeInclusive<f64>) {
                     .find(|r| r.x_src == src)
                     .unwrap_or_else(|| panic!("{f}: no mark {src}"));
                 // Same code and inputs; the eigen-solution agrees to round-off.
-                assert!(rel(g.x, w.sun_speed_rpm) < 1e-12, "{src}: {} vs {}", g.x, w.sun_speed_rpm);
+                assert!(
+                    rel(g.x, w.sun_speed_rpm) < 1e-12,
+                    "{src}: {} vs {}",
+                    g.x,
+                    w.sun_speed_rpm
+                );
             }
         }
         for p in rows.iter().filter(|r| r.series.contains("peak matched")) {
-            let ring = if p.series.starts_with("rigid") { "rigid" } else { "modal" };
+            let ring = if p.series.starts_with("rigid") {
+                "rigid"
+            } else {
+                "modal"
+            };
             let near = rows.iter().any(|m| {
                 m.x_src.starts_with(&format!("model:modal-force:{ring}:")) && rel(p.x, m.x) <= 0.03
             });
@@ -391,9 +403,16 @@ fn check_mesh_force_panels(rep: &Path, planets: i64) {
     let rows = read_csv(&rep.join("run-mesh-forces.csv"));
     let mut by_panel: std::collections::BTreeMap<usize, Vec<&Row>> = Default::default();
     for r in &rows {
-        by_panel.entry(r.panel.parse().unwrap()).or_default().push(r);
+        by_panel
+            .entry(r.panel.parse().unwrap())
+            .or_default()
+            .push(r);
     }
-    assert_eq!(by_panel.len() as i64, 4 * planets, "2 meshes × N planets × 2 views");
+    assert_eq!(
+        by_panel.len() as i64,
+        4 * planets,
+        "2 meshes × N planets × 2 views"
+    );
     let who = |rs: &[&Row]| -> (String, i64) {
         let mut set: Vec<(String, i64)> = rs
             .iter()
@@ -404,24 +423,38 @@ fn check_mesh_force_panels(rep: &Path, planets: i64) {
             .collect();
         set.sort();
         set.dedup();
-        assert_eq!(set.len(), 1, "a panel shows one planet of one mesh: {set:?}");
+        assert_eq!(
+            set.len(),
+            1,
+            "a panel shows one planet of one mesh: {set:?}"
+        );
         set.remove(0)
     };
     let mut seen = Vec::new();
     for pair in by_panel.values().collect::<Vec<_>>().chunks(2) {
         let (rev, zoom) = (pair[0], pair[1]);
-        assert_eq!(who(rev), who(zoom), "the zoom beside a revolution is the same planet");
+        assert_eq!(
+            who(rev),
+            who(zoom),
+            "the zoom beside a revolution is the same planet"
+        );
         let t0 = rev.iter().map(|r| r.x).fold(f64::MAX, f64::min);
         let t_end = rev.iter().map(|r| r.x).fold(f64::MIN, f64::max);
         let z_end = zoom.iter().map(|r| r.x).fold(f64::MIN, f64::max);
         // 3 mesh cycles of a revolution of z_r = 162 mesh cycles: 2 % of it.
-        assert!(z_end - t0 < 0.2 * (t_end - t0), "the zoom is a few mesh cycles");
+        assert!(
+            z_end - t0 < 0.2 * (t_end - t0),
+            "the zoom is a few mesh cycles"
+        );
         assert!(zoom.len() >= 6, "the zoom shows its samples");
         seen.push(who(rev));
     }
     for ch in ["force_ring", "force_sun"] {
         for p in 0..planets {
-            assert!(seen.contains(&(ch.to_string(), p)), "{ch} planet {p} missing");
+            assert!(
+                seen.contains(&(ch.to_string(), p)),
+                "{ch} planet {p} missing"
+            );
         }
     }
 }
