@@ -795,12 +795,7 @@ fn draw_legend<DB: DrawingBackend>(
         let h = vec![(sx0, yc), (sx1, yc)];
         match *sw {
             Swatch::Line(w, false) => pa.draw(&PathElement::new(h, c.stroke_width(w))),
-            Swatch::Line(w, true) => pa.draw(&DashedPathElement::new(
-                h.into_iter(),
-                6,
-                4,
-                c.stroke_width(w),
-            )),
+            Swatch::Line(w, true) => pa.draw(&DashedPathElement::new(h, 6, 4, c.stroke_width(w))),
             Swatch::Marker => pa.draw(&Circle::new(((sx0 + sx1) / 2, yc), 3, c.filled())),
             Swatch::LineMarker => pa
                 .draw(&PathElement::new(h, c.stroke_width(2)))
@@ -813,12 +808,7 @@ fn draw_legend<DB: DrawingBackend>(
                 let xm = (sx0 + sx1) / 2;
                 let v = vec![(xm, yc - 7), (xm, yc + 7)];
                 if dashed {
-                    pa.draw(&DashedPathElement::new(
-                        v.into_iter(),
-                        3,
-                        3,
-                        c.stroke_width(2),
-                    ))
+                    pa.draw(&DashedPathElement::new(v, 3, 3, c.stroke_width(2)))
                 } else {
                     pa.draw(&PathElement::new(v, c.stroke_width(2)))
                 }
