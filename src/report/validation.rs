@@ -122,6 +122,17 @@ impl Table {
         );
     }
 
+    /// A row with a measured outcome appended (`yes` / `no` in bold), not counted among the
+    /// checks: our prediction against our own simulation, not a published value.
+    fn measure(&mut self, cells: &[String], ok: bool, yes: &str, no: &str) {
+        let verdict = if ok {
+            yes.to_string()
+        } else {
+            format!("**{no}**")
+        };
+        let _ = writeln!(self.out, "| {} | {verdict} |", cells.join(" | "));
+    }
+
     /// A row with a pass/fail verdict appended.
     fn check(&mut self, cells: &[String], ok: bool) {
         self.checked += 1;
@@ -612,7 +623,7 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
             let (peak, curve) = p.peak.as_ref().map_or(("none".into(), "–"), |k| {
                 (format!("{:.2}", k.sun_speed_rpm), k.curve)
             });
-            t.check(
+            t.measure(
                 &[
                     v.planets.to_string(),
                     v.ring.to_string(),
@@ -630,6 +641,8 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
                     "simulation".into(),
                 ],
                 p.found,
+                "found",
+                "missed",
             );
         }
     }
@@ -647,7 +660,7 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
     ]);
     for v in &runs {
         for k in &v.peaks {
-            t.check(
+            t.measure(
                 &[
                     v.planets.to_string(),
                     v.ring.to_string(),
@@ -660,10 +673,27 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
                     "simulation".into(),
                 ],
                 k.matched,
+                "matched",
+                "unmatched",
             );
         }
     }
-    t.text("\n");
+    let count = |f: &dyn Fn(&verify::Verification) -> (usize, usize)| {
+        runs.iter()
+            .map(f)
+            .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1))
+    };
+    let (found, predicted) = count(&|v| {
+        let n = v.predictions.iter().filter(|p| p.found).count();
+        (n, v.predictions.len())
+    });
+    let (matched, peaks) =
+        count(&|v| (v.peaks.iter().filter(|k| k.matched).count(), v.peaks.len()));
+    t.text(&format!(
+        "\nFound: {found} of {predicted} predictions; matched: {matched} of {peaks} simulated \
+         peaks. The target is every row. These rows measure this code's prediction against its \
+         own simulation (no published value), so they are not counted among the checks.\n\n"
+    ));
     Ok(())
 }
 

@@ -464,7 +464,8 @@ fn dataset_layout_footer_metadata_and_spectra() {
     assert_eq!(names[8], "finished_at");
     assert_eq!(
         names.len(),
-        9 + gearsweep::post::record::METRIC_COLUMNS.len()
+        9 + gearsweep::sweep::tables::runs_chain().len()
+            + gearsweep::post::record::METRIC_COLUMNS.len()
     );
     // Every field names its unit in the Arrow metadata, as the footer's units map does.
     for f in schema.fields() {
