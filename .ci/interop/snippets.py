@@ -65,7 +65,7 @@ def main():
     if work.exists():
         shutil.rmtree(work)
     (work / "bin").mkdir(parents=True)
-    (work / "docs").mkdir()
+    (work / "docs" / "img").mkdir(parents=True)
     for d in ("sweeps", "tests"):
         (work / d).symlink_to(root / d)
     (work / "bin" / "gearsweep").symlink_to(exe)
