@@ -5,7 +5,7 @@
 #   bash .ci/calculix/run.sh GEARSWEEP_EXE WORK_DIR
 #
 # Installs Debian's calculix-ccx and gmsh when ccx or gmsh is missing (apt-get update once, then
-# the install). Budget: about a minute and a half of install and two to four minutes of gmsh + ccx.
+# the install). Budget: about a minute and a half of install and half a minute of gmsh + ccx.
 set -euo pipefail
 exe=$1
 work=$2

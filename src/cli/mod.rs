@@ -235,6 +235,28 @@ fn load_system(a: &SystemArgs) -> Result<System, Failure> {
     load_system_with(&a.system, &sets)
 }
 
+/// The `--set` overrides of `--planets N` and `--ring rigid|modal` (`modes`,
+/// `resonances`); any other ring model is bad input.
+pub(crate) fn system_overrides(
+    planets: Option<i64>,
+    ring: Option<&str>,
+) -> Result<Vec<(String, String)>, Failure> {
+    let mut sets = Vec::new();
+    if let Some(n) = planets {
+        sets.push(("planets.count".to_string(), n.to_string()));
+    }
+    match ring {
+        None => {}
+        Some(r @ ("rigid" | "modal")) => sets.push(("ring.model".to_string(), format!("\"{r}\""))),
+        Some(other) => {
+            return Err(Failure::Input(format!(
+                "--ring: unknown ring model `{other}` (known: rigid, modal)"
+            )));
+        }
+    }
+    Ok(sets)
+}
+
 /// Read, override by key path, validate and attach the named files.
 pub(crate) fn load_system_with(path: &Path, sets: &[(String, String)]) -> Result<System, Failure> {
     let text = read_text(path)?;

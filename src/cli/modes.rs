@@ -25,19 +25,7 @@ pub(super) struct ModesArgs {
 }
 
 pub(super) fn run(a: &ModesArgs) -> Result<(), Failure> {
-    let mut sets = Vec::new();
-    if let Some(n) = a.system.planets {
-        sets.push(("planets.count".to_string(), n.to_string()));
-    }
-    match a.ring.as_deref() {
-        None => {}
-        Some(r @ ("rigid" | "modal")) => sets.push(("ring.model".to_string(), format!("\"{r}\""))),
-        Some(other) => {
-            return Err(Failure::Input(format!(
-                "--ring: unknown ring model `{other}` (known: rigid, modal)"
-            )));
-        }
-    }
+    let sets = super::system_overrides(a.system.planets, a.ring.as_deref())?;
     let sys = load_system_with(&a.system.system, &sets)?;
     let result = if sys.ring().model == RingModelKind::Modal {
         coupled_modes(&sys, a.system.json)

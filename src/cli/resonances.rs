@@ -138,19 +138,7 @@ fn forced_sets(a: &ResonancesArgs) -> Result<Vec<(String, String)>, Failure> {
             a.harmonics
         )));
     }
-    let mut sets = Vec::new();
-    if let Some(n) = a.system.planets {
-        sets.push(("planets.count".to_string(), n.to_string()));
-    }
-    match a.ring.as_deref() {
-        None => {}
-        Some(r @ ("rigid" | "modal")) => sets.push(("ring.model".to_string(), format!("\"{r}\""))),
-        Some(other) => {
-            return Err(Failure::Input(format!(
-                "--ring: unknown ring model `{other}` (known: rigid, modal)"
-            )));
-        }
-    }
+    let sets = super::system_overrides(a.system.planets, a.ring.as_deref())?;
     Ok(sets)
 }
 
