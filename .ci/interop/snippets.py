@@ -30,7 +30,7 @@ REWRITES = [
     ("sweeps/paper-fig12.toml", "tests/data/ci-snippets.toml"),
     ("/shared/fig12", "shared/fig12"),
 ]
-NOT_RUN = {"cargo test --release"}
+NOT_RUN = {"cargo test --release --locked"}
 
 
 def blocks(root):

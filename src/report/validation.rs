@@ -25,6 +25,7 @@ use crate::post::resonance::MapSet;
 use crate::post::run::{self, RunError};
 use crate::solve::run::{Caches, equations, solve};
 use crate::solve::{coupled, modal};
+use crate::sweep::verify;
 
 /// Errors while computing the checks (a run or an analysis that fails outright; a check
 /// outside its tolerance is a `FAIL` row, not an error).
@@ -535,7 +536,17 @@ const VERIFY_HARMONICS: u32 = 2;
 /// 5, rigid and flexible ring, against the simulated peaks around it
 /// ([`crate::sweep::verify::verify`]).
 fn verified(t: &mut Table) -> Result<(), ValidationError> {
-    use crate::sweep::verify::{self, ScanSource, Settings};
+    let runs = verification_scans()?;
+    verification_intro(t, &runs);
+    prediction_rows(t, &runs);
+    peak_rows(t, &runs);
+    verification_summary(t, &runs);
+    Ok(())
+}
+
+/// The §4.1 scans: N = 3, 4, 5 on the rigid and the flexible ring at fixed torque.
+fn verification_scans() -> Result<Vec<verify::Verification>, ValidationError> {
+    use crate::sweep::verify::{ScanSource, Settings};
     let (lo, hi) = VERIFY_RANGE_RPM;
     let settings = Settings {
         from_rpm: lo,
@@ -581,6 +592,12 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
             runs.push(v);
         }
     }
+    Ok(runs)
+}
+
+/// §4.1's heading and method, with the run count.
+fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
+    let (lo, hi) = VERIFY_RANGE_RPM;
     let torque = paper(&[]).operating().sun_torque;
     t.text(&format!(
         "### 4.1 Predicted resonances checked against the simulation\n\n\
@@ -601,6 +618,10 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
         step = 100.0 * VERIFY_STEP,
         runs = runs.iter().map(|v| v.runs).sum::<usize>(),
     ));
+}
+
+/// §4.1's first table: each significant prediction and the simulated peak near it.
+fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
     t.header(&[
         "N",
         "ring",
@@ -617,7 +638,7 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
         "source",
         "status",
     ]);
-    for v in &runs {
+    for v in runs {
         for p in &v.predictions {
             let r = &p.prediction;
             let (peak, curve) = p.peak.as_ref().map_or(("none".into(), "–"), |k| {
@@ -646,6 +667,10 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
             );
         }
     }
+}
+
+/// §4.1's second table: each simulated peak and the prediction near it.
+fn peak_rows(t: &mut Table, runs: &[verify::Verification]) {
     t.text("\n");
     t.header(&[
         "N",
@@ -658,7 +683,7 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
         "source",
         "status",
     ]);
-    for v in &runs {
+    for v in runs {
         for k in &v.peaks {
             t.measure(
                 &[
@@ -678,6 +703,10 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
             );
         }
     }
+}
+
+/// §4.1's counts of found predictions and matched peaks.
+fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
     let count = |f: &dyn Fn(&verify::Verification) -> (usize, usize)| {
         runs.iter()
             .map(f)
@@ -694,7 +723,6 @@ fn verified(t: &mut Table) -> Result<(), ValidationError> {
          peaks. The target is every row. These rows measure this code's prediction against its \
          own simulation (no published value), so they are not counted among the checks.\n\n"
     ));
-    Ok(())
 }
 
 /// Nodal diameters of a paper mode type ("3ND" → 3; None for nodal circles and couplings),
