@@ -210,15 +210,13 @@ fn element_bound(section: &Section, opts: &FeOptions) -> usize {
     cells(r1 - r0).saturating_mul(cells(z1 - z0))
 }
 
-/// Modal analysis of the axisymmetric body `section` of material `mat`: the lowest
-/// `opts.modes_per_harmonic` modes of every harmonic and family, ascending in frequency, with
-/// shapes read at `probes` (probe 0 is the mesh circle for [`FeMode::modal_mass_kg`]).
-pub fn analyse(
+/// The mesh of `section` after the input checks: valid settings, at most [`MAX_ELEMENTS`]
+/// elements, every clamp on the section.
+pub(crate) fn checked_mesh(
     section: &Section,
     mat: &Elastic,
     opts: &FeOptions,
-    probes: &[Point],
-) -> Result<FeModes, RingFeError> {
+) -> Result<mesh::Mesh, RingFeError> {
     validate(section, mat, opts)?;
     let bound = element_bound(section, opts);
     if bound > MAX_ELEMENTS {
@@ -228,6 +226,19 @@ pub fn analyse(
     if let Some(index) = mesh.empty_clamp {
         return Err(RingFeError::ClampOffSection { index });
     }
+    Ok(mesh)
+}
+
+/// Modal analysis of the axisymmetric body `section` of material `mat`: the lowest
+/// `opts.modes_per_harmonic` modes of every harmonic and family, ascending in frequency, with
+/// shapes read at `probes` (probe 0 is the mesh circle for [`FeMode::modal_mass_kg`]).
+pub fn analyse(
+    section: &Section,
+    mat: &Elastic,
+    opts: &FeOptions,
+    probes: &[Point],
+) -> Result<FeModes, RingFeError> {
+    let mesh = checked_mesh(section, mat, opts)?;
     modes::solve_all(&mesh, mat, opts, probes)
 }
 

@@ -22,9 +22,9 @@
 
 use super::assemble::{self, Set};
 use super::element;
-use super::mesh::{self, Mesh};
+use super::mesh::Mesh;
 use super::section::Section;
-use super::{Elastic, FeOptions, MAX_ELEMENTS, RingFeError, eigen, element_bound, validate};
+use super::{Elastic, FeOptions, RingFeError, checked_mesh, eigen};
 
 /// Static stiffness of the clamped body at its mesh surface.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -144,15 +144,7 @@ pub fn support_stiffness(
     opts: &FeOptions,
     surface: &Surface,
 ) -> Result<SupportStiffness, RingFeError> {
-    validate(section, mat, opts)?;
-    let bound = element_bound(section, opts);
-    if bound > MAX_ELEMENTS {
-        return Err(RingFeError::TooManyElements { elements: bound });
-    }
-    let mesh = mesh::build(section, opts.element_size_m, opts.min_divisions);
-    if let Some(index) = mesh.empty_clamp {
-        return Err(RingFeError::ClampOffSection { index });
-    }
+    let mesh = checked_mesh(section, mat, opts)?;
     if mesh.clamped.is_empty() {
         return Err(RingFeError::Free);
     }
