@@ -59,12 +59,16 @@ check_complete "$cluster" 4
 "$py" "$root/.ci/interop/compare.py" "$work/local" "$cluster"
 [ "$(ls "$cluster"/.logs/slurm-*.out | wc -l)" -ge 4 ] || fail "not one log per task" "$cluster"
 grep -q "gearsweep: task .* shard .* of 4" "$cluster"/.logs/slurm-*.out || fail "no task lines in the logs" "$cluster"
-scontrol -o show job "$job" | grep -q "Comment=gearsweep ci # test" || fail "the --sbatch comment did not reach Slurm whole" "$cluster"
+# Captured first: `scontrol | grep -q` under pipefail fails when grep exits before scontrol has
+# written every array task's line (SIGPIPE, exit 141), whatever the match.
+info=$(scontrol -o show job "$job")
+grep -q "Comment=gearsweep ci # test" <<<"$info" || fail "the --sbatch comment did not reach Slurm whole" "$cluster"
 
 echo "slurm test: delete shard 2's parts, resubmit what is missing in one step"
 rm -f "$cluster"/runs/part-s00002-* "$cluster"/spectra/part-s00002-*
 job=$("$exe" slurm "$sweep" --out "$cluster" --shards 4 --parallel 2 --partition "$part" --missing --submit)
-scontrol -o show job "$job" | grep -Eq "ArrayTaskId=2(%[0-9]+)? " || fail "--missing did not submit shard 2 alone: $(scontrol -o show job "$job")" "$cluster"
+info=$(scontrol -o show job "$job")
+grep -Eq "ArrayTaskId=2(%[0-9]+)? " <<<"$info" || fail "--missing did not submit shard 2 alone: $info" "$cluster"
 wait_job "$job"
 check_complete "$cluster" 4
 "$py" "$root/.ci/interop/compare.py" "$work/local" "$cluster"
