@@ -2,10 +2,17 @@
 //! with the excitation lines l·f_mesh and (l z_r ± m) f_carrier; their crossings with the mode
 //! lines are the resonances of `src/post/resonance.rs`.
 //!
-//! The model's frequencies do not depend on speed (modal analysis at mean mesh stiffness,
-//! Ω_c = 0), so the mode lines are horizontal. Excitation lines, ring fixed: f_mesh = z_r f_c,
-//! f_c = (n/60) z_s/(z_s + z_r); moving loads, (l z_r ± m) f_c (`post::resonance`).
+//! The mode branches are the carrier-frame modes of the simulation's equations at mean mesh
+//! stiffness (`post::modes::CarrierCampbell`, docs/RING.md §4): in the carrier frame the
+//! planetary set with its ring under the moving contacts is time invariant, so its frequencies
+//! depend on speed only through the gyroscopic and rotating-frame terms, and a mesh harmonic
+//! l·f_mesh resonates where it crosses a branch (dots). Without that analysis (it failed; the
+//! notes say why) the figure falls back to the Ω_c = 0 lines: coupled ring modes and lumped
+//! system modes, horizontal. Reference lines either way: the free-ring modes (the paper's
+//! convention, f_mesh = f_free) and, ring fixed, f_mesh = z_r f_c with
+//! f_c = (n/60) z_s/(z_s + z_r) and the moving-load orders (l z_r ± m) f_c (`post::resonance`).
 
+use crate::post::modes::CarrierCampbell;
 use crate::post::resonance_map::dedupe_twins;
 
 use super::fig12::PanelGroup;
@@ -50,18 +57,24 @@ fn ray(p: &Predictions, k: f64, x1: f64, y1: f64, src: &str) -> Vec<Pt> {
     ]
 }
 
-/// One panel per group with predictions (planet count and other axes; the ring model does not
-/// matter here). `x_max` is the largest sun speed of the dataset.
-pub fn figure(groups: &[PanelGroup], x_max: f64) -> Option<Figure> {
+/// One panel per group with predictions (planet count and other axes), with the group's
+/// carrier-frame Campbell data when it has them (`carriers[i]` for `groups[i]`). `x_max` is the
+/// largest sun speed of the dataset.
+pub fn figure(
+    groups: &[PanelGroup],
+    carriers: &[Option<CarrierCampbell>],
+    x_max: f64,
+) -> Option<Figure> {
     let mut panels = Vec::new();
     let mut seen: Vec<String> = Vec::new();
-    for g in groups {
+    for (i, g) in groups.iter().enumerate() {
         let Some(p) = &g.predictions else { continue };
         if seen.contains(&g.title) {
             continue;
         }
         seen.push(g.title.clone());
-        panels.push(panel(&g.title, p, x_max.max(1000.0)));
+        let c = carriers.get(i).and_then(Option::as_ref);
+        panels.push(panel(&g.title, p, c, x_max.max(1000.0)));
     }
     if panels.is_empty() {
         return None;
@@ -75,8 +88,9 @@ pub fn figure(groups: &[PanelGroup], x_max: f64) -> Option<Figure> {
     })
 }
 
-/// The Campbell panel of one group up to sun speed `x1` (rpm).
-fn panel(title: &str, p: &Predictions, x1: f64) -> Panel {
+/// The Campbell panel of one group up to sun speed `x1` (rpm): carrier-frame branches and their
+/// crossings when `carrier` is given, else the Ω_c = 0 lines and the moving-load dots.
+fn panel(title: &str, p: &Predictions, carrier: Option<&CarrierCampbell>, x1: f64) -> Panel {
     let f_top = p
         .free_modes
         .iter()
@@ -84,8 +98,25 @@ fn panel(title: &str, p: &Predictions, x1: f64) -> Panel {
         .map(|m| m.frequency_hz)
         .fold(0.0, f64::max)
         * 1.15;
-    let mut series = mode_lines(p, x1, f_top);
+    let mut series = mode_lines(p, x1, f_top, carrier.is_none());
     series.extend(excitation_lines(p, x1, f_top));
+    match carrier {
+        Some(c) => series.extend(carrier_series(c, f_top)),
+        None => series.push(moving_load_dots(p, x1)),
+    }
+    Panel {
+        title: format!("{title}: Campbell diagram"),
+        x_label: "sun speed n_sun (rpm)".into(),
+        y_label: "frequency (Hz)".into(),
+        series,
+        x_range: Some((0.0, x1 * 1.08)),
+        y_range: Some((0.0, f_top)),
+        ..Panel::default()
+    }
+}
+
+/// The moving-load resonances (excitable, l = 1) as dots at their coupled Ω_c = 0 frequency.
+fn moving_load_dots(p: &Predictions, x1: f64) -> Series {
     let res: Vec<Pt> = dedupe_twins(&p.moving_load)
         .iter()
         .filter(|r| r.excitable && r.sun_speed_rpm <= x1)
@@ -99,26 +130,67 @@ fn panel(title: &str, p: &Predictions, x1: f64) -> Panel {
             )
         })
         .collect();
-    series.push(Series::new(
-        "moving-load resonance, excitable",
-        3,
-        Style::Points,
-        res,
-    ));
-    Panel {
-        title: format!("{title}: Campbell diagram"),
-        x_label: "sun speed n_sun (rpm)".into(),
-        y_label: "frequency (Hz)".into(),
-        series,
-        x_range: Some((0.0, x1 * 1.08)),
-        y_range: Some((0.0, f_top)),
-        ..Panel::default()
-    }
+    Series::new("moving-load resonance, excitable", 3, Style::Points, res)
 }
 
-/// Horizontal lines: free-ring and coupled ring modes (twins collapsed), system modes below
-/// `f_top`.
-fn mode_lines(p: &Predictions, x1: f64, f_top: f64) -> Vec<Series> {
+/// The carrier-frame branches below `f_top` (the k-th lowest mode at each speed: branches veer,
+/// they are not tracked through crossings) and the crossings l·f_mesh = f, l = 1..=[`HARMONICS`].
+fn carrier_series(c: &CarrierCampbell, f_top: f64) -> Vec<Series> {
+    let branches = c.speeds.iter().map(|s| s.modes.len()).min().unwrap_or(0);
+    let mut series = Vec::new();
+    for k in 0..branches {
+        let pts: Vec<Pt> = c
+            .speeds
+            .iter()
+            .map(|s| {
+                Pt::new(
+                    "",
+                    "model:axis",
+                    s.sun_speed_rpm,
+                    format!("model:carrier-frame:branch-{}", k + 1),
+                    s.modes[k].frequency_hz,
+                )
+            })
+            .collect();
+        if pts.iter().all(|q| q.y > f_top) {
+            break;
+        }
+        series.push(Series {
+            legend: k == 0,
+            ..Series::new(
+                "coupled modes, carrier frame (by rank)",
+                9,
+                Style::Line,
+                pts,
+            )
+        });
+    }
+    let dots: Vec<Pt> = c
+        .crossings(HARMONICS)
+        .iter()
+        .filter(|x| x.frequency_hz <= f_top)
+        .map(|x| {
+            Pt::new(
+                "",
+                format!("model:carrier-frame:l{}:branch-{}", x.harmonic, x.branch),
+                x.sun_speed_rpm,
+                format!("model:carrier-frame:branch-{}", x.branch),
+                x.frequency_hz,
+            )
+        })
+        .collect();
+    series.push(Series::new(
+        "carrier-frame resonance l·f_mesh = f",
+        3,
+        Style::Points,
+        dots,
+    ));
+    series
+}
+
+/// Horizontal lines: free-ring modes (twins collapsed) and, with `at_rest` (no carrier-frame
+/// branches to draw), the coupled ring modes and the system modes below `f_top` at Ω_c = 0.
+fn mode_lines(p: &Predictions, x1: f64, f_top: f64, at_rest: bool) -> Vec<Series> {
     let mut series = Vec::new();
     for (i, m) in dedupe_modes(&p.free_modes).iter().enumerate() {
         series.push(hline(
@@ -131,6 +203,9 @@ fn mode_lines(p: &Predictions, x1: f64, f_top: f64) -> Vec<Series> {
             format!("model:ring-free:{}", m.label),
             i == 0,
         ));
+    }
+    if !at_rest {
+        return series;
     }
     for (i, m) in dedupe_modes(&p.coupled_modes).iter().enumerate() {
         series.push(Series {

@@ -167,7 +167,7 @@ pub fn generate(dir: &Path, opts: &Options) -> Result<Summary, ReportError> {
     ];
     let (sr, run_id) = run_section(&ds, chosen, &groups, plan.as_ref(), &mut figures);
     sections.push(sr);
-    sections.push(campbell_section(&ds, &groups, &mut figures));
+    sections.push(campbell_section(&ds, &groups, plan.as_ref(), &mut figures));
     sections.push(tolerance_section(&ds, &mut figures));
 
     let mut written = Vec::new();
@@ -300,15 +300,20 @@ fn run_section(
 fn campbell_section(
     ds: &Dataset,
     groups: &[fig12::PanelGroup],
+    plan: Option<&crate::sweep::plan::Plan>,
     figures: &mut Vec<Figure>,
 ) -> Section {
     let mut sc = Section::new(
         "Campbell diagram",
-        "Ring-mode frequencies (free ring: solid; coupled to the planetary set at mean mesh \
-         stiffness: dashed), lumped system modes (grey dashed), excitation lines l·f_mesh and \
-         (z_r ± m) f_carrier (red where the selection rule lets them drive order m). Dots: the \
-         moving-load resonances. The modal analysis is at Ω_c = 0, so mode lines are \
-         horizontal.",
+        "Mode branches of the planetary set in the carrier frame at mean mesh stiffness (the \
+         flexible ring's when the panel has flexible-ring runs, else the rigid ring's), against \
+         sun speed: they move with speed through the gyroscopic and rotating-frame terms, and \
+         a mesh harmonic l·f_mesh (l = 1, 2) resonates where it crosses one (dots). Reference \
+         lines: the free-ring modes (solid; the paper's convention f_mesh = f_free) and the \
+         moving-load orders (z_r ± m) f_carrier (red where the selection rule lets them drive \
+         order m). Where the carrier-frame analysis is not available the panel shows the \
+         Ω_c = 0 modes instead (coupled ring modes dashed, lumped system modes grey dashed, \
+         moving-load resonances as dots).",
     );
     let x_max = ds
         .runs
@@ -322,13 +327,44 @@ fn campbell_section(
             cgroups.push(g.clone());
         }
     }
-    match campbell::figure(&cgroups, x_max) {
+    let carriers = carrier_data(&cgroups, plan, x_max.max(1000.0), &mut sc.notes);
+    match campbell::figure(&cgroups, &carriers, x_max) {
         Some(f) => sc.emit(vec![f], figures),
         None => sc
             .notes
             .push("skipped: no model predictions for this dataset (see the notes above)".into()),
     }
     sc
+}
+
+/// The carrier-frame Campbell data of each group up to `top_rpm` (None where there is no plan
+/// or the analysis failed; the failure goes to `notes`).
+fn carrier_data(
+    groups: &[fig12::PanelGroup],
+    plan: Option<&crate::sweep::plan::Plan>,
+    top_rpm: f64,
+    notes: &mut Vec<String>,
+) -> Vec<Option<crate::post::modes::CarrierCampbell>> {
+    groups
+        .iter()
+        .map(|g| {
+            let plan = plan?;
+            g.predictions.as_ref()?;
+            let ring = if g.by_ring.contains_key("modal") {
+                "modal"
+            } else {
+                "rigid"
+            };
+            predict::carrier_campbell(plan, &g.sets, ring, top_rpm)
+                .map_err(|e| {
+                    notes.push(format!(
+                        "{}: no carrier-frame modes ({ring} ring): {e}; Ω_c = 0 lines drawn",
+                        g.title
+                    ))
+                })
+                .ok()
+        })
+        .collect()
 }
 
 /// (e) Tolerance distributions of a random sweep.

@@ -5,12 +5,13 @@
 //! Owns: [`locate_plan`] (the frozen `sweep.toml` + the folder its `system` path is relative
 //! to, checked against the dataset's spec hash), [`system_with`] (base system + axis values),
 //! [`predict`] ([`Predictions`]: free-ring and coupled ring-mode frequencies, lumped modes and
-//! their resonance rows).
+//! their resonance rows), [`carrier_campbell`] (the carrier-frame mode branches against speed).
 
 use std::path::{Path, PathBuf};
 
 use crate::model::ring::RingMode;
 use crate::model::system::System;
+use crate::post::modes::CarrierCampbell;
 use crate::post::resonance::{self, Convention, MapSet, Resonance, SystemMode};
 use crate::post::resonance_forces::ForcedMap;
 use crate::post::resonance_map::{self, MapModes};
@@ -182,6 +183,29 @@ pub fn forced_map(
     sets.push(("ring.model".into(), toml::Value::String(ring.into())));
     let sys = system_with(plan, &sets)?;
     ForcedMap::new(&sys, 1, &crate::solve::run::Caches::new()).map_err(|e| e.to_string())
+}
+
+/// Sun speeds of the carrier-frame Campbell data: this many, evenly spaced up to the top speed.
+pub const CAMPBELL_SPEEDS: usize = 48;
+
+/// The carrier-frame modes (`post::modes::CarrierCampbell`) of the plan's system with `sets` and
+/// `ring.model = ring` at [`CAMPBELL_SPEEDS`] sun speeds evenly spaced in (0, `top_rpm`]: the
+/// mode branches of the Campbell diagram, speed dependent through the gyroscopic and
+/// rotating-frame terms (docs/RING.md §4).
+pub fn carrier_campbell(
+    plan: &Plan,
+    sets: &[(String, toml::Value)],
+    ring: &str,
+    top_rpm: f64,
+) -> Result<CarrierCampbell, String> {
+    let mut sets = sets.to_vec();
+    sets.push(("ring.model".into(), toml::Value::String(ring.into())));
+    let sys = system_with(plan, &sets)?;
+    let speeds: Vec<f64> = (1..=CAMPBELL_SPEEDS)
+        .map(|i| top_rpm * i as f64 / CAMPBELL_SPEEDS as f64)
+        .collect();
+    CarrierCampbell::new(&sys, &crate::solve::run::Caches::new(), &speeds)
+        .map_err(|e| e.to_string())
 }
 
 /// Name of a lumped mode class for labels.

@@ -668,6 +668,18 @@ fn a_dataset_moved_elsewhere_reports_the_same() {
     for name in ["run-rim", "run-mesh-forces", "campbell", "fig12-internal"] {
         assert!(a.contains_key(&format!("{name}.csv")), "{name}.csv missing");
     }
+    // The Campbell diagram's branches are the carrier-frame modes, sampled over speed: one
+    // branch has points at many speeds, and the gyroscopic terms move its frequency.
+    let campbell = String::from_utf8_lossy(&a["campbell.csv"]).to_string();
+    let branch1: Vec<&str> = campbell
+        .lines()
+        .filter(|l| l.contains("model:carrier-frame:branch-1,"))
+        .collect();
+    assert!(branch1.len() >= 40, "carrier-frame branch 1: {branch1:?}");
+    assert!(
+        campbell.contains("model:carrier-frame:l1:branch-"),
+        "no carrier-frame crossing in campbell.csv"
+    );
     for (k, v) in &a {
         if k.ends_with(".csv") || k.ends_with(".svg") {
             assert!(&b[k] == v, "{k} differs after the move");
