@@ -613,7 +613,11 @@ fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
          ring meshes (parabolic vertex through the highest sample) must lie within 1 % of the \
          predicted speed, or 2 steps if wider. Second table: every simulated peak of those \
          curves that reaches 20 % of the curve's maximum over the scanned speeds must lie as \
-         close to a map row whose response is ≥ 1 % of the largest. Runs: {runs} in all.\n\n",
+         close to a map row whose response is ≥ 1 % of the largest. Contact loss: the largest \
+         share of the steady window in which a sun or ring mesh is out of contact, over the runs \
+         of the prediction's window (`contact_loss_sun`, `contact_loss_ring`); where it is not \
+         zero the run is in the nonlinear regime, whose peaks bend away from the linear map's \
+         speed (docs/SOLVER.md, continuation). Runs: {runs} in all.\n\n",
         span = 100.0 * VERIFY_SPAN,
         step = 100.0 * VERIFY_STEP,
         runs = runs.iter().map(|v| v.runs).sum::<usize>(),
@@ -635,6 +639,7 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
         "simulated peak (rpm)",
         "curve",
         "difference",
+        "contact loss",
         "source",
         "status",
     ]);
@@ -659,6 +664,7 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
                     curve.to_string(),
                     p.difference
                         .map_or("–".into(), |d| format!("{:+.2} %", 100.0 * d)),
+                    format!("{:.1} %", 100.0 * p.contact_loss_max),
                     "simulation".into(),
                 ],
                 p.found,
@@ -718,10 +724,17 @@ fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
     });
     let (matched, peaks) =
         count(&|v| (v.peaks.iter().filter(|k| k.matched).count(), v.peaks.len()));
+    let (missed_nonlinear, missed) = count(&|v| {
+        let missed = v.predictions.iter().filter(|p| !p.found);
+        let nonlinear = missed.clone().filter(|p| p.contact_loss_max > 0.0).count();
+        (nonlinear, missed.count())
+    });
     t.text(&format!(
         "\nFound: {found} of {predicted} predictions; matched: {matched} of {peaks} simulated \
-         peaks. The target is every row. These rows measure this code's prediction against its \
-         own simulation (no published value), so they are not counted among the checks.\n\n"
+         peaks. Of the {missed} missed predictions, {missed_nonlinear} have contact loss in \
+         their window. The target is every row. These rows measure this code's prediction \
+         against its own simulation (no published value), so they are not counted among the \
+         checks.\n\n"
     ));
 }
 

@@ -55,6 +55,10 @@ pub const CURVES: [(&str, &str); 3] = [
     ("rms_rel_acc_ring_mean_m_s2", "acc-ring"),
 ];
 
+/// The contact-loss columns: a run whose meshes lose contact is in the nonlinear regime, where
+/// a linear prediction need not hold (its peak bends with the mean stiffness lost).
+pub const CONTACT_COLUMNS: [&str; 2] = ["contact_loss_sun", "contact_loss_ring"];
+
 /// Errors of a verification.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -140,6 +144,9 @@ pub struct PredictionCheck {
     pub allowed: f64,
     /// Whether the peak lies within `allowed`.
     pub found: bool,
+    /// Largest contact-loss fraction of the scanned runs inside the prediction's window (0..=1:
+    /// 0 means every mesh kept contact at every speed there, so the linear map applies).
+    pub contact_loss_max: f64,
 }
 
 /// A simulated peak above [`PEAK_SHARE`] and the prediction nearest to it.
@@ -185,6 +192,9 @@ pub struct Verification {
     pub speeds_rpm: Vec<f64>,
     /// Each curve's values at `speeds_rpm` (curve name, values; NaN where the metric is null).
     pub curves: Vec<(&'static str, Vec<f64>)>,
+    /// Largest contact-loss fraction over the sun and ring meshes at each of `speeds_rpm`
+    /// ([`CONTACT_COLUMNS`]; NaN where null).
+    pub contact_loss: Vec<f64>,
     /// Significant predictions and their peaks.
     pub predictions: Vec<PredictionCheck>,
     /// Simulated peaks above [`PEAK_SHARE`] and their predictions.
@@ -237,13 +247,16 @@ pub fn verify(
     let share = |r: &ForcedRow| r.response_share;
     let significant: Vec<ForcedRow> = in_range.iter().filter(|r| r.significant).cloned().collect();
     let speeds = grid(&significant, s);
-    let curves = simulate(src, &speeds, s.threads)?;
+    let (curves, contact_loss) = simulate(src, &speeds, s.threads)?;
     let allowed = s.tolerance.max(2.0 * s.step);
     let segments = segments(&speeds, s.step);
     let all_peaks = peaks(&speeds, &curves, &segments);
     let predictions = significant
         .into_iter()
-        .map(|p| prediction_check(p, &all_peaks, s, allowed))
+        .map(|p| {
+            let loss = window_max(&speeds, &contact_loss, predicted_rpm(&p), s.span);
+            prediction_check(p, &all_peaks, s, allowed, loss)
+        })
         .collect();
     let candidates: Vec<(&ForcedRow, f64)> = in_range
         .iter()
@@ -267,6 +280,7 @@ pub fn verify(
         runs: speeds.len(),
         speeds_rpm: speeds,
         curves,
+        contact_loss,
         predictions,
         peaks,
     })
@@ -336,13 +350,25 @@ fn segments(speeds: &[f64], step: f64) -> Vec<std::ops::Range<usize>> {
 
 /// Run the system of `src` at every speed of `speeds` through the sweep engine and read the
 /// [`CURVES`] metrics (NaN where null).
-fn simulate(
-    src: &ScanSource<'_>,
-    speeds: &[f64],
-    threads: usize,
-) -> Result<Vec<(&'static str, Vec<f64>)>, VerifyError> {
+/// Largest finite value of `y` at the speeds within ±`span` of `rpm` (0 if none).
+fn window_max(speeds: &[f64], y: &[f64], rpm: f64, span: f64) -> f64 {
+    speeds
+        .iter()
+        .zip(y)
+        .filter(|(v, c)| (*v - rpm).abs() <= span * rpm && c.is_finite())
+        .map(|(_, c)| *c)
+        .fold(0.0, f64::max)
+}
+
+/// The curves of [`CURVES`] and the contact loss (largest of [`CONTACT_COLUMNS`]) at `speeds`.
+type Scanned = (Vec<(&'static str, Vec<f64>)>, Vec<f64>);
+
+fn simulate(src: &ScanSource<'_>, speeds: &[f64], threads: usize) -> Result<Scanned, VerifyError> {
     if speeds.is_empty() {
-        return Ok(CURVES.iter().map(|&(_, n)| (n, Vec::new())).collect());
+        return Ok((
+            CURVES.iter().map(|&(_, n)| (n, Vec::new())).collect(),
+            Vec::new(),
+        ));
     }
     let plan = scan_plan(src, speeds)?;
     let pool = rayon::ThreadPoolBuilder::new()
@@ -357,26 +383,27 @@ fn simulate(
             .map(|i| runner::run_one(&plan, i, 0, f, &caches))
             .collect()
     });
-    let cols: Vec<Option<usize>> = CURVES
-        .iter()
-        .map(|(c, _)| METRIC_COLUMNS.iter().position(|m| m.name == *c))
-        .collect();
+    let column = |c: &str| METRIC_COLUMNS.iter().position(|m| m.name == c);
+    let cols: Vec<Option<usize>> = CURVES.iter().map(|(c, _)| column(c)).collect();
+    let contact_cols: Vec<Option<usize>> = CONTACT_COLUMNS.iter().map(|c| column(c)).collect();
     let mut out: Vec<(&'static str, Vec<f64>)> =
         CURVES.iter().map(|&(_, n)| (n, Vec::new())).collect();
+    let mut contact = Vec::with_capacity(speeds.len());
     for (rec, &v) in records.iter().zip(speeds) {
         let o = rec.outcome.as_ref().map_err(|m| VerifyError::Run {
             speed_rpm: v,
             message: m.clone(),
         })?;
-        for (c, curve) in cols.iter().zip(out.iter_mut()) {
-            let x = match c.map(|i| &o.metrics[i]) {
-                Some(Value::F64(x)) => *x,
-                _ => f64::NAN,
-            };
-            curve.1.push(x);
+        let value = |c: Option<usize>| match c.map(|i| &o.metrics[i]) {
+            Some(Value::F64(x)) => *x,
+            _ => f64::NAN,
+        };
+        for (&c, curve) in cols.iter().zip(out.iter_mut()) {
+            curve.1.push(value(c));
         }
+        contact.push(contact_cols.iter().map(|&c| value(c)).fold(f64::NAN, f64::max));
     }
-    Ok(out)
+    Ok((out, contact))
 }
 
 /// The sweep of the scan: the system, its overrides and the speeds as the one axis.
@@ -480,6 +507,7 @@ fn prediction_check(
     peaks: &[SimPeak],
     s: &Settings,
     allowed: f64,
+    contact_loss_max: f64,
 ) -> PredictionCheck {
     let n = predicted_rpm(&p);
     let peak = peaks
@@ -498,6 +526,7 @@ fn prediction_check(
         peak,
         difference,
         allowed,
+        contact_loss_max,
     }
 }
 
@@ -540,8 +569,8 @@ impl fmt::Display for Verification {
         )?;
         writeln!(
             f,
-            "{:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  found",
-            "pred rpm", "l", "mode", "class", "resp", "peak rpm", "curve", "diff"
+            "{:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  {:>7}  found",
+            "pred rpm", "l", "mode", "class", "resp", "peak rpm", "curve", "diff", "contact"
         )?;
         for p in &self.predictions {
             let r = &p.prediction;
@@ -553,7 +582,7 @@ impl fmt::Display for Verification {
                 .map_or("–".into(), |d| format!("{:+.2}%", 100.0 * d));
             writeln!(
                 f,
-                "{:>10.2}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {}",
+                "{:>10.2}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {:>6.1}%  {}",
                 predicted_rpm(r),
                 r.harmonic,
                 r.mode,
@@ -562,6 +591,7 @@ impl fmt::Display for Verification {
                 peak,
                 curve,
                 diff,
+                100.0 * p.contact_loss_max,
                 if p.found { "yes" } else { "NO" }
             )?;
         }
