@@ -1,5 +1,6 @@
 //! `gearsweep status DIR [--shards N] [--json] [--verify]`: done / failed / missing runs per
-//! shard, from the committed parts alone, the `--array=` list of shards still to run, and what
+//! shard (whole continuation chains per shard for a chained dataset, as the planner splits
+//! it), from the committed parts alone, the `--array=` list of shards still to run, and what
 //! readers would trip over (damaged or missing parts of any table, runs held twice, stray files,
 //! orphan channel parts) with the action for each.
 
@@ -73,15 +74,14 @@ pub(crate) fn run(a: &StatusArgs) -> Result<(), Failure> {
     let m = Manifest::read(&layout).map_err(|e| Failure::Input(e.to_string()))?;
     let n = match a.shards {
         Some(n) => {
-            crate::sweep::plan::check_shard_count(n, m.total)
-                .map_err(|rule| Failure::Input(format!("--shards {n}: {rule}")))?;
+            check_shards(&m, n).map_err(|rule| Failure::Input(format!("--shards {n}: {rule}")))?;
             n
         }
         // The split of the last run, or of the sweep file; one too fine to list per shard
         // (`run --shard I/N` takes any N) is shown as one shard.
         None => ran_shards(&layout)
             .or(m.shards)
-            .filter(|&n| crate::sweep::plan::check_shard_count(n, m.total).is_ok())
+            .filter(|&n| check_shards(&m, n).is_ok())
             .unwrap_or(1),
     };
     let o = ScanOptions {
@@ -107,7 +107,7 @@ pub(crate) fn run(a: &StatusArgs) -> Result<(), Failure> {
             "damaged": sc.damaged, "orphan_parts": sc.orphans, "stray_files": sc.stray,
             "unverified_parts": sc.unverified.len(),
             "tables": tables_json(&sc), "actions": actions,
-            "shards": rows, "array": array,
+            "shards": rows, "array": array, "chains": chains_json(&m, &sc),
         }));
     }
     print_text(&m, &sc, &rows, &actions);
@@ -119,24 +119,86 @@ pub(crate) fn run(a: &StatusArgs) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Runs per continuation chain of the dataset (`None`: its runs are independent).
+fn chain_runs(m: &Manifest) -> Option<u64> {
+    m.chain_runs.filter(|&l| l > 0 && m.total.is_multiple_of(l))
+}
+
+/// What a shard count splits: the chains of a chained dataset (whole chains go to shards),
+/// else the runs.
+fn split_units(m: &Manifest) -> u64 {
+    chain_runs(m).map_or(m.total, |l| m.total / l)
+}
+
+/// Check a shard count for the dataset: 1 ≤ n ≤ its chains (chained) or runs. The error is
+/// the rule.
+fn check_shards(m: &Manifest, n: u64) -> Result<(), String> {
+    let units = split_units(m);
+    crate::sweep::plan::check_shard_count(n, units).map_err(|e| match chain_runs(m) {
+        Some(l) => format!(
+            "{e}; whole chains go to shards and this dataset has {units} chains of {l} runs"
+        ),
+        None => e,
+    })
+}
+
+/// Global index range of shard `i` of `n`: the planner's split (`Plan::shard_range`), whole
+/// chains for a chained dataset.
+fn dataset_shard_range(m: &Manifest, i: u64, n: u64) -> std::ops::Range<u64> {
+    match chain_runs(m) {
+        None => shard_range(m.total, i, n),
+        Some(l) => {
+            let r = shard_range(m.total / l, i, n);
+            r.start * l..r.end * l
+        }
+    }
+}
+
+/// Chains of `l` runs in the global index range `r`, and how many of them have every run done.
+fn chain_counts(sc: &ScanResult, r: &std::ops::Range<u64>, l: u64) -> (u64, u64) {
+    let chains = (r.end - r.start) / l;
+    let complete = (0..chains)
+        .filter(|c| {
+            let a = r.start + c * l;
+            sc.done.count_range(a, a + l) == l
+        })
+        .count() as u64;
+    (chains, complete)
+}
+
 /// Per-shard JSON rows and the shards with missing runs.
 fn shard_rows(m: &Manifest, sc: &ScanResult, n: u64) -> (Vec<serde_json::Value>, Vec<u64>) {
     let mut rows = Vec::new();
     let mut todo = Vec::new();
     for i in 0..n {
-        let r = shard_range(m.total, i, n);
+        let r = dataset_shard_range(m, i, n);
         let runs = r.end - r.start;
         let d = sc.done.count_range(r.start, r.end);
         let f = sc.failed.count_range(r.start, r.end);
         if runs > d {
             todo.push(i);
         }
-        rows.push(serde_json::json!({
+        let mut row = serde_json::json!({
             "shard": i, "start": r.start, "end": r.end, "runs": runs,
             "done": d, "ok": d - f, "failed": f, "missing": runs - d,
-        }));
+        });
+        if let Some(l) = chain_runs(m) {
+            let (chains, complete) = chain_counts(sc, &r, l);
+            row["chains"] = chains.into();
+            row["complete_chains"] = complete.into();
+        }
+        rows.push(row);
     }
     (rows, todo)
+}
+
+/// The dataset's chains as JSON (null when unchained): chains, runs per chain, complete ones.
+fn chains_json(m: &Manifest, sc: &ScanResult) -> serde_json::Value {
+    let Some(l) = chain_runs(m) else {
+        return serde_json::Value::Null;
+    };
+    let (chains, complete) = chain_counts(sc, &(0..m.total), l);
+    serde_json::json!({ "chains": chains, "runs_per_chain": l, "complete_chains": complete })
 }
 
 /// Per table: committed parts, damaged (by problem), orphans, stray files.
@@ -219,9 +281,21 @@ fn print_text(m: &Manifest, sc: &ScanResult, rows: &[serde_json::Value], actions
         sc.duplicates,
         if sc.hashed { "blake3" } else { "length" }
     );
-    for r in rows.iter().take(64) {
+    if let Some(l) = chain_runs(m) {
+        let c = chains_json(m, sc);
         outln!(
-            "  shard {:>4}: {:>8} runs, {:>8} done, {:>6} failed, {:>8} missing",
+            "continuation: {} chains of {l} runs, {} complete (whole chains go to shards)",
+            c["chains"],
+            c["complete_chains"]
+        );
+    }
+    for r in rows.iter().take(64) {
+        let chains = match (r.get("chains"), r.get("complete_chains")) {
+            (Some(c), Some(k)) => format!(", {c:>6} chains ({k} complete)"),
+            _ => String::new(),
+        };
+        outln!(
+            "  shard {:>4}: {:>8} runs, {:>8} done, {:>6} failed, {:>8} missing{chains}",
             r["shard"],
             r["runs"],
             r["done"],

@@ -28,6 +28,7 @@
 
 use serde::Serialize;
 
+use crate::model::lumped::MeshKind;
 use crate::solve::integrate::Response;
 
 /// Number of frequencies c of the 0–1 test (the 2009 paper uses 100).
@@ -268,6 +269,26 @@ pub fn of_response(r: &Response, steps_per_mesh: usize, opts: &OrbitOptions) -> 
         p2p = p2p.max(hi - lo);
     }
     classify(&samples, m.max(1), &vec![p2p; m.max(1)], opts)
+}
+
+/// Poincaré samples kept per mesh in the runs table ([`poincare_force`]): the last 32 mesh
+/// cycles of the steady window. Enough to show a period-k orbit up to k = 8 four times over
+/// and the spread of an aperiodic one in a bifurcation diagram, small beside the spectra.
+pub const POINCARE_SAMPLES: usize = 32;
+
+/// The contact force (N) of planet 1's mesh of `kind` once per mesh cycle (every
+/// `steps_per_mesh`-th sample from the first of the steady window, the samples
+/// [`of_response`] classifies), the last [`POINCARE_SAMPLES`] of them; empty when the run has
+/// no such mesh.
+pub fn poincare_force(r: &Response, steps_per_mesh: usize, kind: MeshKind) -> Vec<f64> {
+    let Some(j) = (0..r.meshes).find(|&j| r.kinds[j] == kind && r.planets[j] == 0) else {
+        return Vec::new();
+    };
+    let all: Vec<f64> = (0..r.samples)
+        .step_by(steps_per_mesh.max(1))
+        .map(|i| r.force[i * r.meshes + j])
+        .collect();
+    all[all.len().saturating_sub(POINCARE_SAMPLES)..].to_vec()
 }
 
 #[cfg(test)]

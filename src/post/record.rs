@@ -241,6 +241,18 @@ pub const METRIC_COLUMNS: &[ColumnDef] = &[
         "0-1 test for chaos statistic K of an aperiodic steady state (near 1 chaotic, near 0 regular; null when periodic or unresolved)",
     ),
     col(
+        "poincare_force_sun_n",
+        ListF64,
+        "N",
+        "Poincare samples of planet 1's sun-planet mesh force: one per mesh cycle, the last 32 of the steady window (a bifurcation diagram against speed)",
+    ),
+    col(
+        "poincare_force_ring_n",
+        ListF64,
+        "N",
+        "Poincare samples of planet 1's ring-planet mesh force: one per mesh cycle, the last 32 of the steady window",
+    ),
+    col(
         "rim_disp_rms_m",
         F64,
         "m",

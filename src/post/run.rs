@@ -370,6 +370,16 @@ fn metric_values(
             "chaos_k" => Some(orbit.chaos_k)
                 .filter(|k| k.is_finite())
                 .map_or(Value::Null, Value::F64),
+            "poincare_force_sun_n" => Value::ListF64(orbit::poincare_force(
+                resp,
+                plan.steps_per_mesh,
+                MeshKind::SunPlanet,
+            )),
+            "poincare_force_ring_n" => Value::ListF64(orbit::poincare_force(
+                resp,
+                plan.steps_per_mesh,
+                MeshKind::RingPlanet,
+            )),
             "rim_disp_rms_m" => rim.map_or(Value::Null, |r| Value::F64(r.rms)),
             "rim_disp_p2p_m" => rim.map_or(Value::Null, |r| Value::F64(r.p2p)),
             "rim_fluct_p2p_m" => rim.map_or(Value::Null, |r| Value::F64(r.fluct_p2p)),

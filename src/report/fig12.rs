@@ -23,6 +23,39 @@ use super::predict::{self, Predictions};
 const SPEED_COL: &str = "operating__sun_speed_rpm";
 const RING_COL: &str = "ring__model";
 
+/// The runs of one ring model split by continuation branch (the `direction` column): the
+/// unchained runs (`None`), then the up-branch, then the down-branch, each ascending in speed
+/// as given. A dataset without chains yields one branch, `None`, holding every run.
+pub fn branches(runs: &[RunRow]) -> Vec<(Option<String>, Vec<RunRow>)> {
+    let mut out: Vec<(Option<String>, Vec<RunRow>)> = Vec::new();
+    for r in runs {
+        let dir = match r.cells.get("direction") {
+            Some(super::data::Cell::Str(d)) => Some(d.clone()),
+            _ => None,
+        };
+        match out.iter_mut().find(|(d, _)| *d == dir) {
+            Some((_, v)) => v.push(r.clone()),
+            None => out.push((dir, vec![r.clone()])),
+        }
+    }
+    let rank = |d: &Option<String>| match d.as_deref() {
+        None => 0,
+        Some("up") => 1,
+        Some("down") => 2,
+        Some(_) => 3,
+    };
+    out.sort_by_key(|(d, _)| rank(d));
+    out
+}
+
+/// Text naming a branch after the ring model (`, up-branch`; empty for unchained runs).
+pub fn branch_suffix(direction: Option<&str>) -> String {
+    match direction {
+        None => String::new(),
+        Some(d) => format!(", {d}-branch"),
+    }
+}
+
 /// A group of runs that differ only in sun speed and ring model: one panel.
 #[derive(Debug, Clone)]
 pub struct PanelGroup {
@@ -113,6 +146,8 @@ pub struct CurveAnalysis {
     pub planets: i64,
     /// Ring model (`rigid` / `modal`).
     pub ring_model: String,
+    /// Continuation branch (`up` / `down`; `None` for unchained runs).
+    pub direction: Option<String>,
     /// Mesh: `external` (sun–planet) or `internal` (ring–planet).
     pub mesh: &'static str,
     /// Runs column of the ordinate (`rms_rel_acc_sun_mean_m_s2`, `rms_rel_acc_ring_mean_m_s2`).
@@ -144,12 +179,16 @@ pub const MESHES: [(&str, &str, &str); 2] = [
     ),
 ];
 
-/// Every speed curve of the dataset with ≥ 3 speeds (module doc).
+/// Every speed curve of the dataset with ≥ 3 speeds (module doc), one per continuation
+/// branch of a chained dataset.
 pub fn speed_curves(groups: &[PanelGroup]) -> Vec<CurveAnalysis> {
     let mut out = Vec::new();
     for g in groups {
-        for (model, runs) in &g.by_ring {
-            for (mesh, col, _) in MESHES {
+        for (model, all) in &g.by_ring {
+            for ((mesh, col, _), (direction, runs)) in MESHES
+                .into_iter()
+                .flat_map(|m| branches(all).into_iter().map(move |b| (m, b)))
+            {
                 let pts: Vec<(&RunRow, f64, f64)> = runs
                     .iter()
                     .filter_map(|r| Some((r, r.f64("operating__sun_speed_rpm")?, r.f64(col)?)))
@@ -173,6 +212,7 @@ pub fn speed_curves(groups: &[PanelGroup]) -> Vec<CurveAnalysis> {
                     panel: g.title.clone(),
                     planets: g.planets,
                     ring_model: model.clone(),
+                    direction: direction.clone(),
                     mesh,
                     column: col,
                     run_ids: pts.iter().map(|p| p.0.run_id.clone()).collect(),
@@ -281,10 +321,17 @@ pub struct ForcedCurve {
     pub panel: String,
     /// Ring model (`rigid` / `modal`).
     pub ring_model: String,
+    /// Continuation branch (`up` / `down`; `None` for unchained runs).
+    pub direction: Option<String>,
+    /// The first curve of its ring model in the panel (draws the resonance marks, which a
+    /// down-branch would repeat).
+    pub first_of_model: bool,
     /// Mesh: `external` or `internal`.
     pub mesh: &'static str,
     /// The drawn points (runs column values), ascending in speed.
     pub points: Vec<Pt>,
+    /// The points of the runs whose steady state is not periodic: (orbit kind, points).
+    pub aperiodic: Vec<(String, Vec<Pt>)>,
     /// The map's resonances inside the curve's speed range (empty without predictions).
     pub matches: Vec<ForcedMatch>,
 }
@@ -308,30 +355,56 @@ fn curve_points(runs: &[RunRow], col: &str) -> Vec<Pt> {
         .collect()
 }
 
-/// Every Fig. 12 curve of `mesh` (≥ 3 points) of one panel group with its modal-force matches.
+/// Orbit kinds marked on the Fig. 12 curves (the `orbit` column; periodic and unresolved
+/// runs are not marked).
+pub const MARKED_ORBITS: [&str; 2] = ["chaotic", "quasi-periodic"];
+
+/// Per [`MARKED_ORBITS`] kind, the points of `col` of the runs of that orbit kind.
+fn aperiodic_points(runs: &[RunRow], col: &str) -> Vec<(String, Vec<Pt>)> {
+    MARKED_ORBITS
+        .iter()
+        .filter_map(|kind| {
+            let of_kind: Vec<RunRow> = runs
+                .iter()
+                .filter(|r| matches!(r.cells.get("orbit"), Some(super::data::Cell::Str(o)) if o == kind))
+                .cloned()
+                .collect();
+            let pts = curve_points(&of_kind, col);
+            (!pts.is_empty()).then(|| (kind.to_string(), pts))
+        })
+        .collect()
+}
+
+/// Every Fig. 12 curve of `mesh` (≥ 3 points) of one panel group with its modal-force matches,
+/// one per continuation branch of a chained dataset.
 pub fn forced_curves(g: &PanelGroup, mesh: &'static str, col: &str) -> Vec<ForcedCurve> {
     let mut out = Vec::new();
-    for (model, runs) in &g.by_ring {
-        let points = curve_points(runs, col);
-        if points.len() < 3 {
-            continue;
+    for (model, all) in &g.by_ring {
+        for (k, (direction, runs)) in branches(all).into_iter().enumerate() {
+            let points = curve_points(&runs, col);
+            if points.len() < 3 {
+                continue;
+            }
+            let x: Vec<f64> = points.iter().map(|q| q.x).collect();
+            let y: Vec<f64> = points.iter().map(|q| q.y).collect();
+            let prefix = if model == "rigid" { "f" } else { "F" };
+            let matches = g
+                .predictions
+                .as_ref()
+                .and_then(|p| p.forced.iter().find(|(m, _)| m == model))
+                .map(|(_, map)| forced_matches(map, &x, &y, prefix))
+                .unwrap_or_default();
+            out.push(ForcedCurve {
+                panel: g.title.clone(),
+                ring_model: model.clone(),
+                direction,
+                first_of_model: k == 0,
+                mesh,
+                aperiodic: aperiodic_points(&runs, col),
+                points,
+                matches,
+            });
         }
-        let x: Vec<f64> = points.iter().map(|q| q.x).collect();
-        let y: Vec<f64> = points.iter().map(|q| q.y).collect();
-        let prefix = if model == "rigid" { "f" } else { "F" };
-        let matches = g
-            .predictions
-            .as_ref()
-            .and_then(|p| p.forced.iter().find(|(m, _)| m == model))
-            .map(|(_, map)| forced_matches(map, &x, &y, prefix))
-            .unwrap_or_default();
-        out.push(ForcedCurve {
-            panel: g.title.clone(),
-            ring_model: model.clone(),
-            mesh,
-            points,
-            matches,
-        });
     }
     out
 }
@@ -345,57 +418,88 @@ pub fn row_label(r: &ForcedRow) -> String {
     }
 }
 
-/// Colour and dash of a ring model's curve and marks.
-fn ring_style(model: &str, i: usize) -> (usize, bool) {
-    match model {
-        "modal" => (3, false),
-        "rigid" => (0, true),
+/// Colour and dash of a ring model's curve and marks; a down-branch in a colour of its own
+/// (flexible orange beside red, rigid cyan beside blue).
+fn ring_style(model: &str, direction: Option<&str>, i: usize) -> (usize, bool) {
+    let down = direction == Some("down");
+    match (model, down) {
+        ("modal", false) => (3, false),
+        ("modal", true) => (1, false),
+        ("rigid", false) => (0, true),
+        ("rigid", true) => (9, true),
         _ => (4 + i, true),
     }
 }
 
+/// Legend text of a curve: the ring model and, for a chained dataset, the branch.
+fn curve_label(model: &str, direction: Option<&str>) -> String {
+    match direction {
+        Some("up") => format!("{}, up-branch (speed rising)", ring_label(model)),
+        Some("down") => format!("{}, down-branch (speed falling)", ring_label(model)),
+        Some(d) => format!("{}, {d}-branch", ring_label(model)),
+        None => ring_label(model),
+    }
+}
+
+/// Colour of the rings around the runs of an orbit kind ([`MARKED_ORBITS`]).
+fn orbit_color(kind: &str) -> usize {
+    if kind == "chaotic" { 4 } else { 7 }
+}
+
 /// The series, marks and peak labels of one curve.
 fn curve_drawing(c: &ForcedCurve, i: usize) -> (Vec<Series>, Vec<Mark>) {
-    let (color, dashed) = ring_style(&c.ring_model, i);
+    let dir = c.direction.as_deref();
+    let (color, dashed) = ring_style(&c.ring_model, dir, i);
     let style = if c.points.len() <= MARKERS_UP_TO {
         Style::LinePoints
     } else {
         Style::Line
     };
     let mut series = vec![Series::new(
-        ring_label(&c.ring_model),
+        curve_label(&c.ring_model, dir),
         color,
         style,
         c.points.clone(),
     )];
+    for (kind, pts) in &c.aperiodic {
+        series.push(Series::new(
+            format!("{kind} run (runs column orbit)"),
+            orbit_color(kind),
+            Style::Rings,
+            pts.clone(),
+        ));
+    }
     let mut marks = Vec::new();
     let mut first_peak = true;
+    let ring = curve_label(&c.ring_model, dir);
     for m in c.matches.iter().filter(|m| m.marked) {
         let r = &m.row;
-        marks.push(Mark {
-            run_id: String::new(),
-            x: r.sun_speed_rpm,
-            src: format!(
-                "model:modal-force:{}:{}:l{}",
-                c.ring_model, r.mode, r.harmonic
-            ),
-            label: match &m.label {
-                Some(l) => format!("{l} {}", row_label(r)),
-                None => row_label(r),
-            },
-            class: format!(
-                "{}: resonance, largest predicted responses",
-                ring_label(&c.ring_model)
-            ),
-            color,
-            dashed,
-        });
+        if c.first_of_model {
+            marks.push(Mark {
+                run_id: String::new(),
+                x: r.sun_speed_rpm,
+                src: format!(
+                    "model:modal-force:{}:{}:l{}",
+                    c.ring_model, r.mode, r.harmonic
+                ),
+                label: match &m.label {
+                    Some(l) => format!("{l} {}", row_label(r)),
+                    None => row_label(r),
+                },
+                class: format!(
+                    "{}: resonance, largest predicted responses",
+                    ring_label(&c.ring_model)
+                ),
+                color,
+                dashed,
+            });
+        }
         if let (Some(l), Some((p, _))) = (&m.label, m.peak) {
             series.push(Series {
                 legend: std::mem::replace(&mut first_peak, false),
                 tag: Some(l.clone()),
                 ..Series::new(
-                    format!("{}: peak matched within 3 %", ring_label(&c.ring_model)),
+                    format!("{ring}: peak matched within 3 %"),
                     color,
                     Style::Points,
                     vec![c.points[p.index].clone()],
@@ -417,6 +521,15 @@ pub fn figures(groups: &[PanelGroup]) -> Vec<Figure> {
                 let (s, m) = curve_drawing(c, i);
                 series.extend(s);
                 marks.extend(m);
+            }
+            // One legend entry per label (the orbit rings recur on every curve).
+            let mut seen: Vec<String> = Vec::new();
+            for s in series.iter_mut().filter(|s| s.legend) {
+                if seen.contains(&s.label) {
+                    s.legend = false;
+                } else {
+                    seen.push(s.label.clone());
+                }
             }
             if series.is_empty() {
                 continue;

@@ -10,6 +10,7 @@
 //! Layer: uses `model`, `solve`, `post` and `sweep` (the store's scan and part reader, the plan
 //! to re-simulate a run); nothing below uses it.
 
+pub mod bifurcation;
 pub mod campbell;
 pub mod data;
 pub mod fig12;
@@ -163,6 +164,7 @@ pub fn generate(dir: &Path, opts: &Options) -> Result<Summary, ReportError> {
     let groups = fig12::panels(&ds, plan.as_ref(), &mut grp_notes);
     let mut sections = vec![
         fig12_section(&groups, grp_notes, &mut figures),
+        bifurcation_section(&groups, &mut figures),
         table5_section(&groups, &mut figures),
     ];
     let (sr, run_id) = run_section(&ds, chosen, &groups, plan.as_ref(), &mut figures);
@@ -229,6 +231,19 @@ fn fig12_section(
     s12.html = forced_tables(groups);
     s12.html.push_str(&verdict_tables(&curves));
     s12
+}
+
+/// Poincaré samples of the mesh force against speed along one continuation line.
+fn bifurcation_section(groups: &[fig12::PanelGroup], figures: &mut Vec<Figure>) -> Section {
+    let mut s = Section::new(
+        "Poincaré samples of the mesh force against sun speed (one continuation line)",
+        "Planet 1's mesh force once per mesh cycle over the last 32 mesh cycles of each run's          steady window (runs columns poincare_force_sun_n, poincare_force_ring_n) against sun          speed, the up-branch (speed rising) and the down-branch (speed falling) of one line          of the sweep in a colour each: one point per speed is a mesh-periodic response, k          points a period-k one, a vertical spread a quasi-periodic or chaotic one; where the          branches differ, two steady states coexist (docs/REPORT.md).",
+    );
+    match bifurcation::choose_line(groups) {
+        Ok(line) => s.emit(bifurcation::figure(&line).into_iter().collect(), figures),
+        Err(why) => s.notes.push(format!("skipped: {why}")),
+    }
+    s
 }
 
 /// (b) Table 5 beside the paper's.
@@ -468,13 +483,14 @@ fn forced_tables(groups: &[fig12::PanelGroup]) -> String {
                 }
                 let _ = write!(
                     h,
-                    "<h3>{}, {} ring, {mesh} mesh: modal-force resonances (l = 1) in the swept \
+                    "<h3>{}, {} ring{}, {mesh} mesh: modal-force resonances (l = 1) in the swept \
                      speeds</h3>\n<table><tr><th>peak</th><th>mode</th><th>class</th>\
                      <th>f (Hz)</th><th>ring orders</th><th>predicted (rpm)</th>\
                      <th>response share</th><th>significant</th><th>marked</th>\
                      <th>peak (rpm)</th><th>difference</th></tr>\n",
                     html_escape(&c.panel),
                     html_escape(&c.ring_model),
+                    fig12::branch_suffix(c.direction.as_deref()),
                 );
                 for m in &c.matches {
                     h.push_str(&forced_row(m));
@@ -523,11 +539,12 @@ fn verdict_tables(curves: &[fig12::CurveAnalysis]) -> String {
         };
         let _ = write!(
             h,
-            "<h3>{}, {} ring, {} mesh: peaks near the {what}</h3>\n<table><tr><th>mode</th>\
+            "<h3>{}, {} ring{}, {} mesh: peaks near the {what}</h3>\n<table><tr><th>mode</th>\
              <th>sign</th><th>predicted (rpm)</th><th>excitable</th><th>peak (rpm)</th>\
              <th>difference</th><th>why no peak</th></tr>\n",
             html_escape(&c.panel),
             html_escape(&c.ring_model),
+            fig12::branch_suffix(c.direction.as_deref()),
             c.mesh
         );
         for v in &c.verdicts {

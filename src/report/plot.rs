@@ -67,6 +67,9 @@ pub enum Style {
     Dashed,
     /// Circles.
     Points,
+    /// Open rings (radius 6 px) around points: marks runs of a kind on a curve drawn by
+    /// another series.
+    Rings,
     /// Line (width 2) with a circle at every sample.
     LinePoints,
     /// Staircase (empirical distribution).
@@ -414,6 +417,7 @@ fn text_size(text: &str, size: u32) -> (f64, f64) {
 enum Swatch {
     Line(u32, bool),
     Marker,
+    Ring,
     LineMarker,
     Bar,
     Vertical(bool),
@@ -428,6 +432,7 @@ fn legend_entries(p: &Panel) -> Vec<(String, usize, Swatch)> {
             Style::Thin => Swatch::Line(1, false),
             Style::Dashed => Swatch::Line(1, true),
             Style::Points => Swatch::Marker,
+            Style::Rings => Swatch::Ring,
             Style::LinePoints => Swatch::LineMarker,
             Style::Bars => Swatch::Bar,
         };
@@ -501,7 +506,7 @@ pub fn obstacles(p: &Panel) -> Obstacles {
                 }
                 k += 1;
             }
-            Style::Points => o.lines.extend(xy.iter().map(|&q| vec![q])),
+            Style::Points | Style::Rings => o.lines.extend(xy.iter().map(|&q| vec![q])),
             Style::LinePoints => {
                 o.lines.extend(xy.iter().map(|&q| vec![q]));
                 o.lines.push(xy);
@@ -694,6 +699,11 @@ fn draw_series<DB: DrawingBackend>(
                 .map_err(e)?;
         }
         Style::Points => dots(chart)?,
+        Style::Rings => {
+            chart
+                .draw_series(xy.iter().map(|&q| Circle::new(q, 6, c.stroke_width(2))))
+                .map_err(e)?;
+        }
         Style::LinePoints => {
             chart
                 .draw_series(LineSeries::new(xy.clone(), c.stroke_width(2)))
@@ -797,6 +807,7 @@ fn draw_legend<DB: DrawingBackend>(
             Swatch::Line(w, false) => pa.draw(&PathElement::new(h, c.stroke_width(w))),
             Swatch::Line(w, true) => pa.draw(&DashedPathElement::new(h, 6, 4, c.stroke_width(w))),
             Swatch::Marker => pa.draw(&Circle::new(((sx0 + sx1) / 2, yc), 3, c.filled())),
+            Swatch::Ring => pa.draw(&Circle::new(((sx0 + sx1) / 2, yc), 6, c.stroke_width(2))),
             Swatch::LineMarker => pa
                 .draw(&PathElement::new(h, c.stroke_width(2)))
                 .and_then(|_| pa.draw(&Circle::new(((sx0 + sx1) / 2, yc), 3, c.filled()))),

@@ -167,6 +167,60 @@ fn chains_are_recorded_shown_by_plan_and_sharded_whole() {
     assert_eq!(ids.len(), 16);
 }
 
+/// `status` and `slurm --missing` count a chained dataset split in shards chain by chain, as
+/// the planner splits it: 4 chains of 4 runs in 3 shards are runs 0..4, 4..8 and 8..16 (a
+/// split run by run, 0..5, 5..10, 10..16, would call shard 0 unfinished after it ran).
+#[test]
+fn status_and_slurm_count_shards_by_whole_chains() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = cheap_chains(dir.path(), 4);
+    let out = dir.path().join("out");
+    ok(&["run", s(&f), "--out", s(&out), "--shard", "0/3", "-q"]);
+    let v = status_json(&out, &[]);
+    let sh = v["shards"].as_array().unwrap();
+    assert_eq!(sh.len(), 3, "the split of the run");
+    let want = [(0, 4, 4, 1), (4, 8, 0, 0), (8, 16, 0, 0)];
+    for (row, (start, end, done, complete)) in sh.iter().zip(want) {
+        assert_eq!((row["start"].as_u64(), row["end"].as_u64()), (Some(start), Some(end)));
+        assert_eq!(row["done"], done, "{row}");
+        assert_eq!(row["missing"], end - start - done, "{row}");
+        assert_eq!(row["chains"], (end - start) / 4, "{row}");
+        assert_eq!(row["complete_chains"], complete, "{row}");
+    }
+    assert_eq!(v["array"], "1-2");
+    assert_eq!(v["chains"]["chains"], 4);
+    assert_eq!(v["chains"]["runs_per_chain"], 4);
+    assert_eq!(v["chains"]["complete_chains"], 1);
+    let text = ok(&["status", s(&out)]);
+    assert!(text.contains("continuation: 4 chains of 4 runs, 1 complete"), "{text}");
+    assert!(text.contains("--array=1-2"), "{text}");
+    // More shards than chains: refused, naming the rule.
+    let o = run(&["status", s(&out), "--shards", "5"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("whole chains go to shards"));
+    // slurm --missing submits the same shards.
+    let script = dir.path().join("a.sbatch");
+    let slurm = |script: &Path| {
+        ok(&[
+            "slurm", s(&f), "--out", s(&out), "--shards", "3", "--missing", "--script",
+            s(script),
+        ]);
+        std::fs::read_to_string(script).unwrap()
+    };
+    assert!(slurm(&script).contains("#SBATCH --array=1-2\n"));
+    // Shard 2 (chains 2 and 3) done: only shard 1 is left, for both commands.
+    ok(&["run", s(&f), "--out", s(&out), "--shard", "2/3", "-q"]);
+    let v = status_json(&out, &[]);
+    assert_eq!(v["array"], "1");
+    assert_eq!(v["shards"][2]["complete_chains"], 2);
+    assert_eq!(v["chains"]["complete_chains"], 3);
+    assert!(slurm(&script).contains("#SBATCH --array=1\n"));
+    ok(&["run", s(&f), "--out", s(&out), "--shard", "1/3", "-q"]);
+    let v = status_json(&out, &[]);
+    assert_eq!((v["complete"].as_bool(), v["array"].as_str()), (Some(true), Some("")));
+    assert_eq!(v["chains"]["complete_chains"], 4);
+}
+
 #[test]
 fn bad_continuation_input_is_located_and_exits_2() {
     let dir = tempfile::tempdir().unwrap();

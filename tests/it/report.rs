@@ -107,10 +107,15 @@ struct Data {
     runs: HashMap<(String, String), f64>,
     /// (table, run_id, channel, planet, list column) → list.
     lists: HashMap<(String, String, String, i64, String), Vec<f64>>,
+    /// (run_id, column) → value of a list<float64> runs column (nulls left out).
+    runs_lists: HashMap<(String, String), Vec<f64>>,
+    /// (run_id, column) → value of a string runs column (nulls left out).
+    runs_text: HashMap<(String, String), String>,
 }
 
 fn read_data(dir: &Path) -> Data {
     let mut runs = HashMap::new();
+    let (mut runs_lists, mut runs_text) = (HashMap::new(), HashMap::new());
     for b in batches(dir, "runs") {
         let ids = strs(&b, "run_id");
         for (f, c) in b.schema().fields().iter().zip(b.columns()) {
@@ -118,14 +123,21 @@ fn read_data(dir: &Path) -> Data {
                 if c.is_null(i) {
                     continue;
                 }
+                let key = (ids.value(i).to_string(), f.name().clone());
                 let v = if let Some(a) = c.as_any().downcast_ref::<Float64Array>() {
                     a.value(i)
                 } else if let Some(a) = c.as_any().downcast_ref::<Int64Array>() {
                     a.value(i) as f64
+                } else if let Some(a) = c.as_any().downcast_ref::<StringArray>() {
+                    runs_text.insert(key, a.value(i).to_string());
+                    continue;
+                } else if c.as_any().downcast_ref::<ListArray>().is_some() {
+                    runs_lists.insert(key, list_at(&b, f.name(), i));
+                    continue;
                 } else {
                     continue;
                 };
-                runs.insert((ids.value(i).to_string(), f.name().clone()), v);
+                runs.insert(key, v);
             }
         }
     }
@@ -159,7 +171,12 @@ fn read_data(dir: &Path) -> Data {
             }
         }
     }
-    Data { runs, lists }
+    Data {
+        runs,
+        lists,
+        runs_lists,
+        runs_text,
+    }
 }
 
 /// The dataset value a CSV source names (`None` for sources that are not dataset values).
@@ -171,6 +188,12 @@ fn resolve(d: &Data, run_id: &str, src: &str, resim_as: &str) -> Option<f64> {
     };
     let parts: Vec<&str> = base.split(':').collect();
     let v = match parts.as_slice() {
+        ["runs", elem] if elem.ends_with(']') => {
+            let (col, idx) = elem.trim_end_matches(']').split_once('[').unwrap();
+            d.runs_lists
+                .get(&(run_id.to_string(), col.to_string()))
+                .unwrap_or_else(|| panic!("{run_id}: no runs list {col}"))[idx.parse::<usize>().unwrap()]
+        }
         ["runs", col] => *d
             .runs
             .get(&(run_id.to_string(), col.to_string()))
@@ -525,12 +548,21 @@ fn report_on_a_small_speed_sweep() {
     // Fig. 12: 2 ring models × 3 speeds, x and y each, and each labelled peak's point again.
     for f in ["fig12-external", "fig12-internal"] {
         let rows = read_csv(&rep.join(format!("{f}.csv")));
-        let peaks = rows
+        let extra = rows
             .iter()
-            .filter(|r| r.series.contains("peak matched"))
+            .filter(|r| r.series.contains("peak matched") || r.series.contains("runs column orbit"))
             .count();
-        assert_eq!(checked[f], 12 + 2 * peaks, "{f}");
+        assert_eq!(checked[f], 12 + 2 * extra, "{f}");
+        assert!(
+            !rows.iter().any(|r| r.series.contains("branch")),
+            "{f}: a dataset without chains draws no branches"
+        );
     }
+    assert!(
+        html.contains("skipped: the dataset has no continuation chains"),
+        "bifurcation note"
+    );
+    assert!(!links.iter().any(|l| l.starts_with("bifurcation")));
     assert!(checked["run-rim"] > 100, "{checked:?}");
     assert!(checked["run-mesh-forces"] > 100, "{checked:?}");
     check_forced_marks(&rep, 3000.0..=3800.0);
@@ -551,6 +583,88 @@ fn report_on_a_small_speed_sweep() {
         .max_by(|a, b| a.1.total_cmp(b.1))
         .unwrap();
     assert_eq!(&best.0.0, chosen);
+}
+
+/// A chained speed sweep (both directions, rigid and flexible): the Fig. 12 panels draw the
+/// up- and down-branch as their own curves named in the legend, ring the chaotic and
+/// quasi-periodic runs, and the bifurcation figure draws every Poincaré sample of one line,
+/// each branch a series; every CSV value equals the dataset's.
+#[test]
+fn report_draws_branches_and_the_bifurcation_figure() {
+    let t = tempfile::tempdir().unwrap();
+    let data = run_sweep(
+        t.path(),
+        "br",
+        &format!(
+            "[axes]\n\"ring.model\" = [\"rigid\", \"modal\"]\n\"operating.sun_speed_rpm\" = {{ from = 4200, to = 5000, step = 200 }}\n\
+             [continuation]\naxis = \"operating.sun_speed_rpm\"\ndirection = \"both\"\n[set]\n{CHEAP}"
+        ),
+    );
+    let rep = t.path().join("br-report");
+    report(&data, &rep, &[]);
+    let links = check_links(&rep);
+    for name in ["fig12-external", "fig12-internal", "bifurcation"] {
+        check_images(&rep, name);
+        assert!(links.contains(&format!("{name}.csv")), "{name}.csv not linked");
+    }
+    let d = read_data(&data);
+    let checked = check_csvs(&rep, &d, "");
+    let text = |id: &str, col: &str| d.runs_text.get(&(id.to_string(), col.to_string())).cloned();
+    for f in ["fig12-external", "fig12-internal"] {
+        let rows = read_csv(&rep.join(format!("{f}.csv")));
+        for ring in ["rigid ring", "flexible ring (modal)"] {
+            for (dir, what) in [("up", "speed rising"), ("down", "speed falling")] {
+                let label = format!("{ring}; {dir}-branch ({what})");
+                let pts: Vec<&Row> = rows.iter().filter(|r| r.series == label).collect();
+                assert_eq!(pts.len(), 5, "{f}: {label}: one point per speed");
+                for r in pts {
+                    assert_eq!(text(&r.run_id, "direction").as_deref(), Some(dir), "{f}: {label}");
+                }
+            }
+        }
+        // Every run of a marked orbit kind is ringed (once per its curve), no other run.
+        for kind in ["chaotic", "quasi-periodic"] {
+            let series = format!("{kind} run (runs column orbit)");
+            let mut ringed: Vec<&str> = rows
+                .iter()
+                .filter(|r| r.series == series)
+                .map(|r| r.run_id.as_str())
+                .collect();
+            ringed.sort_unstable();
+            let mut want: Vec<&str> = d
+                .runs_text
+                .iter()
+                .filter(|((_, c), v)| c == "orbit" && v.as_str() == kind)
+                .map(|((id, _), _)| id.as_str())
+                .collect();
+            want.sort_unstable();
+            assert_eq!(ringed, want, "{f}: {kind} runs");
+        }
+    }
+    check_legends(&data);
+    // The bifurcation figure: one line (the flexible ring first on a tie), both branches,
+    // every Poincaré sample of its 10 runs.
+    let rows = read_csv(&rep.join("bifurcation.csv"));
+    let mut runs: Vec<&str> = rows.iter().map(|r| r.run_id.as_str()).collect();
+    runs.sort_unstable();
+    runs.dedup();
+    assert_eq!(runs.len(), 10, "2 branches × 5 speeds");
+    let mut samples = 0;
+    for id in &runs {
+        assert_eq!(text(id, "ring__model").as_deref(), Some("modal"));
+        for col in ["poincare_force_sun_n", "poincare_force_ring_n"] {
+            let n = d.runs_lists[&(id.to_string(), col.to_string())].len();
+            assert_eq!(n, 32, "{id} {col}: the last 32 mesh cycles of the steady window");
+            samples += n;
+        }
+    }
+    assert_eq!(checked["bifurcation"], 2 * samples, "x and y of every sample");
+    for r in &rows {
+        let dir = text(&r.run_id, "direction").unwrap();
+        assert!(r.series.starts_with(&format!("{dir}-branch")), "{}", r.series);
+    }
+    let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
+    assert!(html.contains("bifurcation.svg"));
 }
 
 /// Without time series in the dataset the report re-simulates the chosen run from the frozen

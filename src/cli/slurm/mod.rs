@@ -17,7 +17,7 @@ mod script;
 use std::path::{Path, PathBuf};
 
 use crate::cli::Failure;
-use crate::sweep::plan::{Plan, shard_range};
+use crate::sweep::plan::Plan;
 use crate::sweep::store::{self, Layout, Manifest};
 
 pub(crate) use script::ScriptError;
@@ -158,7 +158,8 @@ fn missing_shards(plan: &Plan, out: &Path, shards: u64) -> Result<Vec<u64>, Fail
         .map_err(|e| Failure::Engine(e.into()))?;
     Ok((0..shards)
         .filter(|&i| {
-            let r = shard_range(m.total, i, shards);
+            // The planner's split (whole chains of a chained sweep), as the tasks run it.
+            let r = plan.shard_range(i, shards);
             sc.done.count_range(r.start, r.end) < r.end - r.start
         })
         .collect())

@@ -495,6 +495,7 @@ mod tests {
             batch_size: 2,
             shards: None,
             shard_count: None,
+            chain_runs: None,
             schema_version: tables::TABLE_SCHEMA_VERSION,
             model_version: crate::MODEL_VERSION.into(),
             engine_version: env!("CARGO_PKG_VERSION").into(),

@@ -207,6 +207,12 @@ pub struct Manifest {
     /// checked then).
     #[serde(default)]
     pub shard_count: Option<u64>,
+    /// Runs per continuation chain (the values of the continuation axis; `None` without
+    /// `[continuation]`): a chained plan's runs form chains of this many consecutive global
+    /// indices and shards hold whole chains, so `status` and `slurm --missing` count shards
+    /// from it. Absent in manifests that predate the field (read as unchained).
+    #[serde(default)]
+    pub chain_runs: Option<u64>,
     /// Dataset schema version.
     pub schema_version: u32,
     /// Model version.
@@ -233,6 +239,7 @@ impl Manifest {
             batch_size: plan.output().batch_size,
             shards: plan.output().shards,
             shard_count: None,
+            chain_runs: plan.chain().map(|c| c.len()),
             schema_version: tables::TABLE_SCHEMA_VERSION,
             model_version: crate::MODEL_VERSION.into(),
             engine_version: env!("CARGO_PKG_VERSION").into(),
