@@ -181,7 +181,10 @@ fn status_and_slurm_count_shards_by_whole_chains() {
     assert_eq!(sh.len(), 3, "the split of the run");
     let want = [(0, 4, 4, 1), (4, 8, 0, 0), (8, 16, 0, 0)];
     for (row, (start, end, done, complete)) in sh.iter().zip(want) {
-        assert_eq!((row["start"].as_u64(), row["end"].as_u64()), (Some(start), Some(end)));
+        assert_eq!(
+            (row["start"].as_u64(), row["end"].as_u64()),
+            (Some(start), Some(end))
+        );
         assert_eq!(row["done"], done, "{row}");
         assert_eq!(row["missing"], end - start - done, "{row}");
         assert_eq!(row["chains"], (end - start) / 4, "{row}");
@@ -192,7 +195,10 @@ fn status_and_slurm_count_shards_by_whole_chains() {
     assert_eq!(v["chains"]["runs_per_chain"], 4);
     assert_eq!(v["chains"]["complete_chains"], 1);
     let text = ok(&["status", s(&out)]);
-    assert!(text.contains("continuation: 4 chains of 4 runs, 1 complete"), "{text}");
+    assert!(
+        text.contains("continuation: 4 chains of 4 runs, 1 complete"),
+        "{text}"
+    );
     assert!(text.contains("--array=1-2"), "{text}");
     // More shards than chains: refused, naming the rule.
     let o = run(&["status", s(&out), "--shards", "5"]);
@@ -202,7 +208,14 @@ fn status_and_slurm_count_shards_by_whole_chains() {
     let script = dir.path().join("a.sbatch");
     let slurm = |script: &Path| {
         ok(&[
-            "slurm", s(&f), "--out", s(&out), "--shards", "3", "--missing", "--script",
+            "slurm",
+            s(&f),
+            "--out",
+            s(&out),
+            "--shards",
+            "3",
+            "--missing",
+            "--script",
             s(script),
         ]);
         std::fs::read_to_string(script).unwrap()
@@ -217,8 +230,22 @@ fn status_and_slurm_count_shards_by_whole_chains() {
     assert!(slurm(&script).contains("#SBATCH --array=1\n"));
     ok(&["run", s(&f), "--out", s(&out), "--shard", "1/3", "-q"]);
     let v = status_json(&out, &[]);
-    assert_eq!((v["complete"].as_bool(), v["array"].as_str()), (Some(true), Some("")));
+    assert_eq!(
+        (v["complete"].as_bool(), v["array"].as_str()),
+        (Some(true), Some(""))
+    );
     assert_eq!(v["chains"]["complete_chains"], 4);
+}
+
+/// The shipped branches sweep plans as its comments say: 4 chains of 346 runs, one per shard.
+#[test]
+fn shipped_branches_sweep_plans_four_chains() {
+    let f = root().join("sweeps/paper-fig12-branches.toml");
+    let v = run_json(&["plan", s(&f), "--json", "--calibrate", "0"]);
+    assert_eq!(v["total_runs"], 1384, "2 ring models × 2 directions × 346 speeds");
+    assert_eq!(v["chains"]["chains"], 4);
+    assert_eq!(v["chains"]["runs_per_chain"], 346);
+    assert_eq!(v["shards"].as_array().unwrap().len(), 4);
 }
 
 #[test]

@@ -192,7 +192,8 @@ fn resolve(d: &Data, run_id: &str, src: &str, resim_as: &str) -> Option<f64> {
             let (col, idx) = elem.trim_end_matches(']').split_once('[').unwrap();
             d.runs_lists
                 .get(&(run_id.to_string(), col.to_string()))
-                .unwrap_or_else(|| panic!("{run_id}: no runs list {col}"))[idx.parse::<usize>().unwrap()]
+                .unwrap_or_else(|| panic!("{run_id}: no runs list {col}"))
+                [idx.parse::<usize>().unwrap()]
         }
         ["runs", col] => *d
             .runs
@@ -605,7 +606,10 @@ fn report_draws_branches_and_the_bifurcation_figure() {
     let links = check_links(&rep);
     for name in ["fig12-external", "fig12-internal", "bifurcation"] {
         check_images(&rep, name);
-        assert!(links.contains(&format!("{name}.csv")), "{name}.csv not linked");
+        assert!(
+            links.contains(&format!("{name}.csv")),
+            "{name}.csv not linked"
+        );
     }
     let d = read_data(&data);
     let checked = check_csvs(&rep, &d, "");
@@ -618,7 +622,11 @@ fn report_draws_branches_and_the_bifurcation_figure() {
                 let pts: Vec<&Row> = rows.iter().filter(|r| r.series == label).collect();
                 assert_eq!(pts.len(), 5, "{f}: {label}: one point per speed");
                 for r in pts {
-                    assert_eq!(text(&r.run_id, "direction").as_deref(), Some(dir), "{f}: {label}");
+                    assert_eq!(
+                        text(&r.run_id, "direction").as_deref(),
+                        Some(dir),
+                        "{f}: {label}"
+                    );
                 }
             }
         }
@@ -654,14 +662,25 @@ fn report_draws_branches_and_the_bifurcation_figure() {
         assert_eq!(text(id, "ring__model").as_deref(), Some("modal"));
         for col in ["poincare_force_sun_n", "poincare_force_ring_n"] {
             let n = d.runs_lists[&(id.to_string(), col.to_string())].len();
-            assert_eq!(n, 32, "{id} {col}: the last 32 mesh cycles of the steady window");
+            assert_eq!(
+                n, 32,
+                "{id} {col}: the last 32 mesh cycles of the steady window"
+            );
             samples += n;
         }
     }
-    assert_eq!(checked["bifurcation"], 2 * samples, "x and y of every sample");
+    assert_eq!(
+        checked["bifurcation"],
+        2 * samples,
+        "x and y of every sample"
+    );
     for r in &rows {
         let dir = text(&r.run_id, "direction").unwrap();
-        assert!(r.series.starts_with(&format!("{dir}-branch")), "{}", r.series);
+        assert!(
+            r.series.starts_with(&format!("{dir}-branch")),
+            "{}",
+            r.series
+        );
     }
     let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
     assert!(html.contains("bifurcation.svg"));

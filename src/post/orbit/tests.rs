@@ -165,3 +165,57 @@ fn ueda_duffing_attractor_is_chaotic() {
     eprintln!("Ueda attractor, N = 300: K = {:.4}", o.chaos_k);
     assert_eq!(o.kind, OrbitKind::Chaotic, "{o:?}");
 }
+
+/// The Poincaré samples of one mesh: every `steps_per_mesh`-th sample of that mesh's force
+/// column (meshes interleaved row-major), the last [`POINCARE_SAMPLES`] of them; none for a
+/// mesh kind the run lacks. Force value i·10 + j at sample i of mesh j, so each pick is exact.
+#[test]
+fn poincare_force_takes_one_sample_per_mesh_cycle_of_planet_1s_mesh() {
+    let (samples, meshes, stride) = (400usize, 2usize, 8usize);
+    let r = Response {
+        dt: 1e-5,
+        t0: 0.0,
+        samples,
+        meshes,
+        kinds: vec![MeshKind::SunPlanet, MeshKind::RingPlanet],
+        planets: vec![0, 0],
+        delta: vec![0.0; samples * meshes],
+        force: (0..samples * meshes)
+            .map(|k| ((k / meshes) * 10 + k % meshes) as f64)
+            .collect(),
+        rel_acc: vec![0.0; samples * meshes],
+        rim: Vec::new(),
+        modal: Vec::new(),
+        modes: 0,
+        steps: samples,
+        iterations: samples,
+        end_q: Vec::new(),
+        end_v: Vec::new(),
+    };
+    let ring = poincare_force(&r, stride, MeshKind::RingPlanet);
+    assert_eq!(
+        ring.len(),
+        POINCARE_SAMPLES,
+        "50 mesh cycles, the last 32 kept"
+    );
+    let first = samples / stride - POINCARE_SAMPLES; // cycle 18
+    for (k, v) in ring.iter().enumerate() {
+        assert_eq!(*v, ((first + k) * stride * 10 + 1) as f64);
+    }
+    let short = Response {
+        samples: 80,
+        ..r.clone()
+    };
+    let sun = poincare_force(&short, stride, MeshKind::SunPlanet);
+    assert_eq!(
+        sun,
+        (0..10)
+            .map(|c| (c * stride * 10) as f64)
+            .collect::<Vec<_>>()
+    );
+    let no_ring = Response {
+        kinds: vec![MeshKind::SunPlanet; 2],
+        ..r
+    };
+    assert!(poincare_force(&no_ring, stride, MeshKind::RingPlanet).is_empty());
+}
