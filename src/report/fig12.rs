@@ -1,7 +1,9 @@
 //! The paper's Fig. 12 from a dataset: RMS relative vibration acceleration along the lines of
 //! action versus sun speed, external (sun–planet) and internal (ring–planet) meshes, rigid and
 //! flexible ring, one panel per planet count (and per value of any other varied axis), with
-//! the predicted resonance speeds of both conventions marked; and Table 5 beside ours.
+//! the predicted resonance speeds of both conventions marked; and Table 5 beside ours. A
+//! continuation dataset draws each branch (`direction` column: up, down) as its own curve
+//! ([`branches`]); chaotic and quasi-periodic runs (`orbit` column) are ringed.
 //!
 //! Owns: [`speed_curves`] (the curves with their peaks and the verdict on every predicted
 //! resonance: reusable for docs/VALIDATION.md), [`figures`], [`table5`].

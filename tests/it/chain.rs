@@ -242,7 +242,10 @@ fn status_and_slurm_count_shards_by_whole_chains() {
 fn shipped_branches_sweep_plans_four_chains() {
     let f = root().join("sweeps/paper-fig12-branches.toml");
     let v = run_json(&["plan", s(&f), "--json", "--calibrate", "0"]);
-    assert_eq!(v["total_runs"], 1384, "2 ring models × 2 directions × 346 speeds");
+    assert_eq!(
+        v["total_runs"], 1384,
+        "2 ring models × 2 directions × 346 speeds"
+    );
     assert_eq!(v["chains"]["chains"], 4);
     assert_eq!(v["chains"]["runs_per_chain"], 346);
     assert_eq!(v["shards"].as_array().unwrap().len(), 4);
