@@ -586,6 +586,79 @@ fn report_on_a_small_speed_sweep() {
     assert_eq!(&best.0.0, chosen);
 }
 
+/// The run's value of a string runs column.
+fn text(d: &Data, id: &str, col: &str) -> Option<String> {
+    d.runs_text.get(&(id.to_string(), col.to_string())).cloned()
+}
+
+/// Fig. 12 of a chained sweep of rigid and flexible ring at 5 speeds: per ring model an
+/// up-branch and a down-branch curve of 5 points each, of runs of that direction; every run of
+/// a marked orbit kind ringed (once per mesh figure), no other run.
+fn check_branch_curves(rep: &Path, d: &Data) {
+    for f in ["fig12-external", "fig12-internal"] {
+        let rows = read_csv(&rep.join(format!("{f}.csv")));
+        for ring in ["rigid ring", "flexible ring (modal)"] {
+            for (dir, what) in [("up", "speed rising"), ("down", "speed falling")] {
+                let label = format!("{ring}; {dir}-branch ({what})");
+                let pts: Vec<&Row> = rows.iter().filter(|r| r.series == label).collect();
+                assert_eq!(pts.len(), 5, "{f}: {label}: one point per speed");
+                for r in pts {
+                    assert_eq!(text(d, &r.run_id, "direction").as_deref(), Some(dir));
+                }
+            }
+        }
+        for kind in ["chaotic", "quasi-periodic"] {
+            let series = format!("{kind} run (runs column orbit)");
+            let mut ringed: Vec<&str> = rows
+                .iter()
+                .filter(|r| r.series == series)
+                .map(|r| r.run_id.as_str())
+                .collect();
+            ringed.sort_unstable();
+            let mut want: Vec<&str> = d
+                .runs_text
+                .iter()
+                .filter(|((_, c), v)| c == "orbit" && v.as_str() == kind)
+                .map(|((id, _), _)| id.as_str())
+                .collect();
+            want.sort_unstable();
+            assert_eq!(ringed, want, "{f}: {kind} runs");
+        }
+    }
+}
+
+/// The bifurcation figure: one line (the flexible ring first on a tie), both branches, every
+/// Poincaré sample of its 10 runs (x and y checked against the dataset by `check_csvs`:
+/// `checked`), each point in the series of its run's direction.
+fn check_bifurcation(rep: &Path, d: &Data, checked: usize) {
+    let rows = read_csv(&rep.join("bifurcation.csv"));
+    let mut runs: Vec<&str> = rows.iter().map(|r| r.run_id.as_str()).collect();
+    runs.sort_unstable();
+    runs.dedup();
+    assert_eq!(runs.len(), 10, "2 branches × 5 speeds");
+    let mut samples = 0;
+    for id in &runs {
+        assert_eq!(text(d, id, "ring__model").as_deref(), Some("modal"));
+        for col in ["poincare_force_sun_n", "poincare_force_ring_n"] {
+            let n = d.runs_lists[&(id.to_string(), col.to_string())].len();
+            assert_eq!(
+                n, 32,
+                "{id} {col}: the last 32 mesh cycles of the steady window"
+            );
+            samples += n;
+        }
+    }
+    assert_eq!(checked, 2 * samples, "x and y of every sample");
+    for r in &rows {
+        let dir = text(d, &r.run_id, "direction").unwrap();
+        assert!(
+            r.series.starts_with(&format!("{dir}-branch")),
+            "{}",
+            r.series
+        );
+    }
+}
+
 /// A chained speed sweep (both directions, rigid and flexible): the Fig. 12 panels draw the
 /// up- and down-branch as their own curves named in the legend, ring the chaotic and
 /// quasi-periodic runs, and the bifurcation figure draws every Poincaré sample of one line,
@@ -613,75 +686,9 @@ fn report_draws_branches_and_the_bifurcation_figure() {
     }
     let d = read_data(&data);
     let checked = check_csvs(&rep, &d, "");
-    let text = |id: &str, col: &str| d.runs_text.get(&(id.to_string(), col.to_string())).cloned();
-    for f in ["fig12-external", "fig12-internal"] {
-        let rows = read_csv(&rep.join(format!("{f}.csv")));
-        for ring in ["rigid ring", "flexible ring (modal)"] {
-            for (dir, what) in [("up", "speed rising"), ("down", "speed falling")] {
-                let label = format!("{ring}; {dir}-branch ({what})");
-                let pts: Vec<&Row> = rows.iter().filter(|r| r.series == label).collect();
-                assert_eq!(pts.len(), 5, "{f}: {label}: one point per speed");
-                for r in pts {
-                    assert_eq!(
-                        text(&r.run_id, "direction").as_deref(),
-                        Some(dir),
-                        "{f}: {label}"
-                    );
-                }
-            }
-        }
-        // Every run of a marked orbit kind is ringed (once per its curve), no other run.
-        for kind in ["chaotic", "quasi-periodic"] {
-            let series = format!("{kind} run (runs column orbit)");
-            let mut ringed: Vec<&str> = rows
-                .iter()
-                .filter(|r| r.series == series)
-                .map(|r| r.run_id.as_str())
-                .collect();
-            ringed.sort_unstable();
-            let mut want: Vec<&str> = d
-                .runs_text
-                .iter()
-                .filter(|((_, c), v)| c == "orbit" && v.as_str() == kind)
-                .map(|((id, _), _)| id.as_str())
-                .collect();
-            want.sort_unstable();
-            assert_eq!(ringed, want, "{f}: {kind} runs");
-        }
-    }
+    check_branch_curves(&rep, &d);
     check_legends(&data);
-    // The bifurcation figure: one line (the flexible ring first on a tie), both branches,
-    // every Poincaré sample of its 10 runs.
-    let rows = read_csv(&rep.join("bifurcation.csv"));
-    let mut runs: Vec<&str> = rows.iter().map(|r| r.run_id.as_str()).collect();
-    runs.sort_unstable();
-    runs.dedup();
-    assert_eq!(runs.len(), 10, "2 branches × 5 speeds");
-    let mut samples = 0;
-    for id in &runs {
-        assert_eq!(text(id, "ring__model").as_deref(), Some("modal"));
-        for col in ["poincare_force_sun_n", "poincare_force_ring_n"] {
-            let n = d.runs_lists[&(id.to_string(), col.to_string())].len();
-            assert_eq!(
-                n, 32,
-                "{id} {col}: the last 32 mesh cycles of the steady window"
-            );
-            samples += n;
-        }
-    }
-    assert_eq!(
-        checked["bifurcation"],
-        2 * samples,
-        "x and y of every sample"
-    );
-    for r in &rows {
-        let dir = text(&r.run_id, "direction").unwrap();
-        assert!(
-            r.series.starts_with(&format!("{dir}-branch")),
-            "{}",
-            r.series
-        );
-    }
+    check_bifurcation(&rep, &d, checked["bifurcation"]);
     let html = std::fs::read_to_string(rep.join("index.html")).unwrap();
     assert!(html.contains("bifurcation.svg"));
 }
