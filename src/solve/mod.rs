@@ -12,6 +12,7 @@ pub mod mean_modes;
 pub mod modal;
 pub mod modal_forces;
 pub mod run;
+pub mod sdof;
 pub mod start;
 
 #[cfg(test)]

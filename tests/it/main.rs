@@ -14,6 +14,7 @@ mod ring;
 mod ring_cmd;
 mod ring_fit;
 mod schema;
+mod sdof;
 mod signals;
 mod simulate;
 mod start;
