@@ -1,8 +1,10 @@
 //! `gearsweep simulate SYSTEM [--speed-rpm X] [--planets N] [--set key.path=value]... [--json]`:
 //! one coupled run, its metrics ([`crate::post::run_report::RunReport`]) printed as a table or
-//! JSON (keys = the runs-table metric columns, documented in docs/CLI.md).
+//! JSON (keys = the runs-table metric columns, documented in docs/CLI.md); with `--coexist
+//! [--starts N] [--seed S]` the coexistence probe of `post::coexist` instead.
 
 use super::{Failure, load_system_with, print_report, print_text};
+use crate::post::coexist::CoexistOptions;
 use crate::post::record::OutputOptions;
 use crate::post::run::simulate;
 use crate::post::run_report::RunReport;
@@ -24,6 +26,16 @@ pub(super) struct SimulateArgs {
     /// Machine-readable JSON on stdout.
     #[arg(long)]
     json: bool,
+    /// Probe coexisting orbits: run from rest, from the linear steady state and from
+    /// --starts perturbations of it, and report the distinct orbits reached (docs/CLI.md).
+    #[arg(long)]
+    coexist: bool,
+    /// Perturbed starts of --coexist (1 to 1000; default 4).
+    #[arg(long, allow_negative_numbers = true)]
+    starts: Option<i64>,
+    /// Seed of the perturbations of --coexist (≥ 0; default 1).
+    #[arg(long, allow_negative_numbers = true)]
+    seed: Option<i64>,
     /// Also write the run's tables (runs, spectra, time series) as a one-run gearsweep dataset
     /// in this folder (created; the same layout and schemas as a sweep's).
     #[arg(long)]
@@ -101,9 +113,19 @@ pub(super) fn run(a: &SimulateArgs) -> Result<(), Failure> {
         };
         sets.push((k.trim().to_string(), v.trim().to_string()));
     }
+    let coexist = coexist_options(a)?;
     let sys = load_system_with(&a.system, &sets)?;
     for w in sys.warnings() {
         eprintln!("warning: {w}");
+    }
+    if let Some(opts) = coexist {
+        let report = crate::post::coexist::probe(&sys, &crate::solve::run::Caches::new(), &opts)
+            .map_err(|e| Failure::Engine(anyhow::anyhow!("{file}: run failed: {e}")))?;
+        if a.json {
+            return print_report(&report);
+        }
+        print_text(&report);
+        return Ok(());
     }
     if let Some(out) = &a.out {
         write_dataset(&a.system, &sets, out)?;
@@ -120,4 +142,39 @@ pub(super) fn run(a: &SimulateArgs) -> Result<(), Failure> {
     }
     print_text(&report);
     Ok(())
+}
+
+/// Most perturbed starts of one probe (each is a full run).
+const MAX_STARTS: i64 = 1000;
+
+/// The options of `--coexist`, checked: `--starts` ≥ 1, `--seed` ≥ 0, neither without
+/// `--coexist`, and no `--out` with it (a probe is several runs, not one dataset row).
+fn coexist_options(a: &SimulateArgs) -> Result<Option<CoexistOptions>, Failure> {
+    if !a.coexist {
+        for (name, given) in [("--starts", a.starts.is_some()), ("--seed", a.seed.is_some())] {
+            if given {
+                return Err(Failure::Input(format!("{name} needs --coexist")));
+            }
+        }
+        return Ok(None);
+    }
+    if a.out.is_some() {
+        return Err(Failure::Input(
+            "--out cannot be combined with --coexist (a probe is several runs)".into(),
+        ));
+    }
+    let starts = a.starts.unwrap_or(4);
+    if !(1..=MAX_STARTS).contains(&starts) {
+        return Err(Failure::Input(format!(
+            "--starts {starts}: must be 1 to {MAX_STARTS} (perturbed starts besides rest and linear)"
+        )));
+    }
+    let seed = a.seed.unwrap_or(1);
+    if seed < 0 {
+        return Err(Failure::Input(format!("--seed {seed}: must be >= 0")));
+    }
+    Ok(Some(CoexistOptions {
+        perturbed: starts as usize,
+        seed: seed as u64,
+    }))
 }

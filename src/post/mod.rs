@@ -2,6 +2,7 @@
 //! serialisable reports the command line prints (`info`, `modes`, `resonance_map`, `ring`, `run_report`).
 
 pub mod checks;
+pub mod coexist;
 pub mod info;
 pub mod metrics;
 pub mod modes;

@@ -175,7 +175,18 @@ pub fn simulate_from(
         chained,
         state_change,
     };
-    let rim = rim_stats(&solved);
+    Ok((reduce(system, opts, &solved, start)?, continued))
+}
+
+/// The output of a solved run of `system`: metrics, spectra and (if asked) time series;
+/// `started` is when the run began (for the wall-time metric).
+pub fn reduce(
+    system: &System,
+    opts: &OutputOptions,
+    solved: &Solved,
+    started: Instant,
+) -> Result<RunOutput, RunError> {
+    let rim = rim_stats(solved);
     let (resp, plan) = (&solved.response, &solved.plan);
     let kin = system
         .kinematics()
@@ -189,7 +200,7 @@ pub fn simulate_from(
     } else {
         Vec::new()
     };
-    let wall = start.elapsed().as_secs_f64();
+    let wall = started.elapsed().as_secs_f64();
     let metrics = metric_values(
         system,
         &kin,
@@ -202,14 +213,11 @@ pub fn simulate_from(
         wall,
     );
     debug_assert_eq!(metrics.len(), METRIC_COLUMNS.len());
-    Ok((
-        RunOutput {
-            metrics,
-            spectra,
-            timeseries,
-        },
-        continued,
-    ))
+    Ok(RunOutput {
+        metrics,
+        spectra,
+        timeseries,
+    })
 }
 
 /// Amplitude spectra of planet 1's meshes (relative acceleration and force, sun and ring side)

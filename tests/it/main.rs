@@ -3,6 +3,7 @@
 //! command.
 
 mod chain;
+mod coexist;
 mod common;
 mod hostile;
 mod info;

@@ -171,6 +171,17 @@ pub struct StartPlan {
 /// free vibration each possible start leaves; the start is the periodic one where the
 /// response stays in contact, the static equilibrium at rest otherwise.
 pub fn start_plan(d: &Dynamics, mm: &MeanModes) -> Result<StartPlan, SolveError> {
+    plan_with(d, mm, false)
+}
+
+/// The periodic start of [`start_plan`] (the LTI steady state at t = 0 with the Picard
+/// corrections it takes) even where that response loses contact, when the plan would start
+/// at rest: the "linear steady state" start of a coexistence probe (`post::coexist`).
+pub fn linear_start(d: &Dynamics, mm: &MeanModes) -> Result<StartPlan, SolveError> {
+    plan_with(d, mm, true)
+}
+
+fn plan_with(d: &Dynamics, mm: &MeanModes, periodic_anyway: bool) -> Result<StartPlan, SolveError> {
     let (k_mean, c_mean) = (&mm.k_mean, &mm.c_mean);
     let (lambdas, shapes, sigma) = (&mm.lambdas, &mm.shapes, &mm.sigma);
     let mean = MeanState::new(d, k_mean)?;
@@ -193,7 +204,7 @@ pub fn start_plan(d: &Dynamics, mm: &MeanModes) -> Result<StartPlan, SolveError>
     let ring_est = transient::ring_estimate(&ring, &modes, mean.rotating);
     let left = Left::new(d, &mean, &modes, &lti, &series.corr, &ring_est);
     let rotating = mean.rotating;
-    Ok(if in_contact {
+    Ok(if in_contact || periodic_anyway {
         let (q, v) = periodic_state(mean, &lti, &modes, &left.taken);
         StartPlan {
             q,
