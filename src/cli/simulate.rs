@@ -151,7 +151,10 @@ const MAX_STARTS: i64 = 1000;
 /// `--coexist`, and no `--out` with it (a probe is several runs, not one dataset row).
 fn coexist_options(a: &SimulateArgs) -> Result<Option<CoexistOptions>, Failure> {
     if !a.coexist {
-        for (name, given) in [("--starts", a.starts.is_some()), ("--seed", a.seed.is_some())] {
+        for (name, given) in [
+            ("--starts", a.starts.is_some()),
+            ("--seed", a.seed.is_some()),
+        ] {
             if given {
                 return Err(Failure::Input(format!("{name} needs --coexist")));
             }

@@ -156,7 +156,10 @@ pub fn starts(
         q: lin.q.clone(),
         dq_dtheta: lin.v.iter().map(|v| v / wm).collect(),
     };
-    let mut out = vec![("rest".to_string(), rest), ("linear".to_string(), linear.clone())];
+    let mut out = vec![
+        ("rest".to_string(), rest),
+        ("linear".to_string(), linear.clone()),
+    ];
     let mut jitter = Jitter(opts.seed);
     let n = opts.perturbed;
     for k in 1..=n {
@@ -259,8 +262,7 @@ fn reach(name: String, s: &Solved, output: RunOutput) -> Reached {
 /// Whether runs `a` and `b` reached the same orbit (the rule is in the module documentation).
 fn same_orbit(a: &Reached, b: &Reached) -> bool {
     let periodic = |r: &Reached| r.orbit.kind == OrbitKind::Periodic;
-    if periodic(a) != periodic(b) || a.orbit.period != b.orbit.period || a.channels != b.channels
-    {
+    if periodic(a) != periodic(b) || a.orbit.period != b.orbit.period || a.channels != b.channels {
         return false;
     }
     let m = a.channels;

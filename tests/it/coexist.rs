@@ -41,7 +41,10 @@ fn coexist_finds_both_branches_inside_the_hysteresis_band() {
             .collect()
     };
     let (a, b) = (&orbits[0], &orbits[1]);
-    assert!(names(a).starts_with(&["rest".into(), "linear".into()]), "{a}");
+    assert!(
+        names(a).starts_with(&["rest".into(), "linear".into()]),
+        "{a}"
+    );
     assert_eq!(a["orbit"], "periodic", "{a}");
     assert_eq!(a["orbit_period_cycles"], 1, "{a}");
     assert_eq!(a["contact_loss_ring"].as_f64(), Some(0.0), "{a}");

@@ -6,10 +6,9 @@
 //! dynamics of a spur gear pair", J. Sound Vib. 142(1), 49–75, 1990, and Theodossiades &
 //! Natsiavas, "Non-linear dynamics of gear-pair systems with periodic stiffness and backlash",
 //! J. Sound Vib. 229(2), 287–310, 2000, were searched for tabulated jump frequencies; none
-//! were found in the available text),
-//! so the reference is a harmonic balance of the same equation: x = x_0 + Σ_{k ≤ H} (a_k cos kθ
-//! + b_k sin kθ), θ = Ω τ, the residual projected on 1, cos kθ, sin kθ by sampling
-//! (alternating frequency–time), solved by Newton with a finite-difference Jacobian. The
+//! were found in the available text), so the reference is a harmonic balance of the same
+//! equation: x = x_0 + Σ_{k ≤ H} (a_k cos kθ + b_k sin kθ), θ = Ω τ, the residual projected
+//! on 1, cos kθ, sin kθ by sampling (alternating frequency–time), solved by Newton with a finite-difference Jacobian. The
 //! branch is followed in the first-harmonic amplitude A = a_1 (b_1 = 0 fixes the phase; Ω and
 //! the forcing phase φ are unknowns), so the folds of Ω(A), the jump frequencies, are regular
 //! points of the parametrisation and are found as local extrema of Ω(A).
@@ -195,7 +194,11 @@ fn continuation_jumps(steps_per_period: usize) -> (f64, f64) {
     let ups = OSC.continuation(&up, OSC.rest(), &s).unwrap();
     let downs = OSC.continuation(&down, OSC.rest(), &s).unwrap();
     for r in ups.iter().chain(&downs) {
-        assert_eq!(r.back_contact_fraction, 0.0, "back-side impact at Ω = {}", r.frequency_ratio);
+        assert_eq!(
+            r.back_contact_fraction, 0.0,
+            "back-side impact at Ω = {}",
+            r.frequency_ratio
+        );
         // Every run settles on a period-1 orbit (the classifier's default tolerance, 1 %).
         let scale = [2.0 * r.amplitude, 2.0 * r.amplitude];
         let o = classify(&r.poincare, 2, &scale, &OrbitOptions::default());
@@ -223,11 +226,18 @@ fn sdof_jump_frequencies_match_harmonic_balance() {
     let one = Balance::new(1, 64).folds();
     println!("continuation: jump-up Ω = {up:.5}, jump-down Ω = {down:.5}");
     println!("balance H = 8: {folds:?}; H = 16: {fine:?}; H = 1: {one:?}");
-    assert_eq!(folds.len(), 2, "two folds on the softening branch: {folds:?}");
+    assert_eq!(
+        folds.len(),
+        2,
+        "two folds on the softening branch: {folds:?}"
+    );
     let (hb_up, hb_down) = (folds[0], folds[1]);
     for (what, td, hb) in [("jump-up", up, hb_up), ("jump-down", down, hb_down)] {
         let rel = (td - hb).abs() / hb;
-        println!("{what}: continuation {td:.5}, balance {hb:.5}, {:.3} %", 100.0 * rel);
+        println!(
+            "{what}: continuation {td:.5}, balance {hb:.5}, {:.3} %",
+            100.0 * rel
+        );
         assert!(rel < 0.02, "{what}: continuation {td} vs balance {hb}");
     }
     // The balance has converged in H: the folds move by far less than the tolerance.
@@ -255,8 +265,12 @@ fn sdof_rejects_bad_parameters() {
         damping_ratio: 0.0,
         ..OSC
     };
-    let e = bad.run(0.9, OSC.rest(), &SdofSettings::default()).unwrap_err();
+    let e = bad
+        .run(0.9, OSC.rest(), &SdofSettings::default())
+        .unwrap_err();
     assert!(e.to_string().contains("damping_ratio"), "{e}");
-    let e = OSC.run(-1.0, OSC.rest(), &SdofSettings::default()).unwrap_err();
+    let e = OSC
+        .run(-1.0, OSC.rest(), &SdofSettings::default())
+        .unwrap_err();
     assert!(e.to_string().contains("frequency_ratio"), "{e}");
 }
