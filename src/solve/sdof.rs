@@ -63,8 +63,8 @@ pub struct SdofSettings {
 }
 
 impl Default for SdofSettings {
-    /// 256 steps per period; 100 transient periods (at ζ = 0.05 and Ω ≥ 0.5 a free vibration
-    /// decays by exp(−2π ζ · 100 / Ω) ≤ 4e-28 of its start, so even the run right after a
+    /// 256 steps per period; 100 transient periods (at ζ = 0.05 and Ω ≤ 1.2 a free vibration
+    /// decays by exp(−2π ζ · 100 / Ω) ≤ 5e-12 of its start, so even the run right after a
     /// jump has settled); 20 recorded periods.
     fn default() -> Self {
         Self {
