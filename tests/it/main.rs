@@ -3,6 +3,7 @@
 //! command.
 
 mod chain;
+mod coexist;
 mod common;
 mod hostile;
 mod info;
@@ -14,6 +15,7 @@ mod ring;
 mod ring_cmd;
 mod ring_fit;
 mod schema;
+mod sdof;
 mod signals;
 mod simulate;
 mod start;
