@@ -6,8 +6,9 @@
 //!
 //! `cargo bench --bench ring_fe` (a few seconds) or `cargo bench --bench ring_fe -- --quick`
 //! (CI). An optional further argument filters: `analyse` or `convergence`. One thread; the
-//! median, minimum and maximum per analysis over the batches are printed; compare figures from
-//! one invocation only (the machine is shared). Figures go to docs/PERFORMANCE.md, the
+//! median, minimum and maximum wall time per analysis and the mean CPU time per analysis
+//! (/proc/self/stat) are printed; compare figures from one invocation only (the machine is
+//! shared). Figures go to docs/PERFORMANCE.md, the
 //! convergence table to docs/RING.md.
 
 use std::hint::black_box;
@@ -60,7 +61,19 @@ fn run(opts: &FeOptions) -> FeModes {
     analyse(&l_ring(), &STEEL, opts, &PROBES).expect("L-ring analysis")
 }
 
-/// Time the default analysis; print median / min / max.
+/// CPU time (user + system) of this process so far, s, from /proc/self/stat (clock ticks of
+/// 1/100 s, Linux's USER_HZ); `None` where that file is absent. On a shared machine the wall
+/// time of a run includes the time other processes hold the core; the CPU time does not.
+fn cpu_s() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')')?.1;
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Time the default analysis; print median / min / max of the wall time and the mean CPU time.
 fn bench_analyse(budget: Duration) {
     let opts = FeOptions::default();
     let modes = run(&opts);
@@ -72,15 +85,19 @@ fn bench_analyse(budget: Duration) {
         opts.harmonic_max
     );
     let mut per = Vec::new();
+    let cpu0 = cpu_s();
     let start = Instant::now();
     while start.elapsed() < budget || per.len() < 3 {
         let t = Instant::now();
         black_box(run(black_box(&opts)));
         per.push(t.elapsed().as_secs_f64());
     }
+    let cpu = cpu0.zip(cpu_s()).map_or("-".to_string(), |(a, b)| {
+        format!("{:.1}", (b - a) / per.len() as f64 * 1e3)
+    });
     per.sort_by(f64::total_cmp);
     println!(
-        "{:<44} {:>10.3} ms  (min {:.3}, max {:.3}; {} runs)",
+        "{:<44} {:>10.3} ms  (min {:.3}, max {:.3}; {} runs; CPU {cpu} ms per run)",
         "ring_fe analyse L-ring m 0..=10 (default)",
         per[per.len() / 2] * 1e3,
         per[0] * 1e3,

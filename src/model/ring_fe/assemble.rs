@@ -1,5 +1,5 @@
-//! Assembly of the global stiffness and mass matrices of one harmonic into symmetric band
-//! storage, with the clamped DOF and the DOF of the other set removed.
+//! Assembly of the global stiffness and mass matrices of one harmonic into symmetric profile
+//! (skyline) storage, with the clamped DOF and the DOF of the other set removed.
 //!
 //! For m ≥ 1 every node carries (U, W, V). For m = 0 the problem splits exactly: (U, W) give
 //! the radial–axial set, V alone the torsional set; each is assembled on its own.
@@ -8,38 +8,78 @@ use super::element::{self, NODES};
 use super::mesh::Mesh;
 use std::f64::consts::PI;
 
-/// Symmetric matrix in lower band storage: entry (i, j), j ≤ i, i − j ≤ `bw`, at
-/// `data[i * (bw + 1) + bw − (i − j)]`.
+/// Symmetric matrix in lower profile (skyline) storage: row i holds the columns
+/// `first[i]..=i` contiguously, (i, j) at `data[start[i] + j − first[i]]`; entries left of
+/// `first[i]` are zero. A band matrix is the profile with `first[i] = i − bw`. The Cholesky
+/// factor of a profile matrix has the same profile, so it is stored in place.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Band {
     /// Order.
     pub n: usize,
-    /// Half-bandwidth.
+    /// Half-bandwidth: the largest i − `first[i]`.
     pub bw: usize,
-    /// Rows of the lower band.
+    /// First stored column of each row.
+    first: Vec<usize>,
+    /// Offset of each row's first entry in `data` (n + 1 entries).
+    start: Vec<usize>,
+    /// Rows of the lower profile.
     pub data: Vec<f64>,
 }
 
 impl Band {
-    /// Zero matrix of order `n`, half-bandwidth `bw`.
+    /// Zero matrix of order `n`, half-bandwidth `bw` (every row as wide as the band allows).
     pub fn zeros(n: usize, bw: usize) -> Self {
+        Self::with_profile((0..n).map(|i| i.saturating_sub(bw)).collect())
+    }
+
+    /// Zero matrix whose row i starts at column `first[i]` (≤ i).
+    pub fn with_profile(first: Vec<usize>) -> Self {
+        let n = first.len();
+        let mut start = Vec::with_capacity(n + 1);
+        start.push(0);
+        let mut bw = 0;
+        for (i, &f) in first.iter().enumerate() {
+            bw = bw.max(i - f);
+            start.push(start[i] + i - f + 1);
+        }
+        let len = start[n];
         Self {
             n,
             bw,
-            data: vec![0.0; n * (bw + 1)],
+            first,
+            start,
+            data: vec![0.0; len],
         }
     }
 
-    /// Index of (i, j) with j ≤ i ≤ j + bw.
+    /// Index of (i, j) with `first[i]` ≤ j ≤ i.
     #[inline]
     pub fn at(&self, i: usize, j: usize) -> usize {
-        i * (self.bw + 1) + self.bw - (i - j)
+        self.start[i] + j - self.first[i]
     }
 
-    /// Entry (i, j) of the symmetric matrix (zero outside the band).
+    /// First stored column of row i.
+    #[inline]
+    pub fn first(&self, i: usize) -> usize {
+        self.first[i]
+    }
+
+    /// Row i's stored entries, columns `first(i)..=i`.
+    #[inline]
+    pub fn row(&self, i: usize) -> &[f64] {
+        &self.data[self.start[i]..self.start[i + 1]]
+    }
+
+    /// Offset of row i in `data`.
+    #[inline]
+    pub fn row_start(&self, i: usize) -> usize {
+        self.start[i]
+    }
+
+    /// Entry (i, j) of the symmetric matrix (zero outside the profile).
     pub fn get(&self, i: usize, j: usize) -> f64 {
         let (i, j) = if i >= j { (i, j) } else { (j, i) };
-        if i - j > self.bw {
+        if j < self.first[i] {
             0.0
         } else {
             self.data[self.at(i, j)]
@@ -50,12 +90,14 @@ impl Band {
     pub fn mul(&self, x: &[f64], y: &mut [f64]) {
         y.iter_mut().for_each(|v| *v = 0.0);
         for i in 0..self.n {
-            let j0 = i.saturating_sub(self.bw);
-            let row = &self.data[self.at(i, j0)..=self.at(i, i)];
-            let mut acc = row[row.len() - 1] * x[i];
-            for (k, &a) in row[..row.len() - 1].iter().enumerate() {
-                acc += a * x[j0 + k];
-                y[j0 + k] += a * x[i];
+            let j0 = self.first[i];
+            let row = self.row(i);
+            let (off, diag) = row.split_at(row.len() - 1);
+            let xi = x[i];
+            let mut acc = diag[0] * xi;
+            for ((&a, &xj), yj) in off.iter().zip(&x[j0..i]).zip(&mut y[j0..i]) {
+                acc += a * xj;
+                *yj += a * xi;
             }
             y[i] += acc;
         }
@@ -118,14 +160,18 @@ pub fn assemble(
     n: usize,
 ) -> (Band, Band) {
     let eq = |nodes: &[usize; NODES], l: usize| map[3 * nodes[l / 3] + l % 3];
-    let mut bw = 0;
+    // The profile: row i starts at the lowest equation of any element that holds i.
+    let mut first: Vec<usize> = (0..n).collect();
     for (_, nodes) in &mesh.elements {
         let e: Vec<usize> = (0..element::DOF).filter_map(|l| eq(nodes, l)).collect();
-        if let (Some(lo), Some(hi)) = (e.iter().min(), e.iter().max()) {
-            bw = bw.max(hi - lo);
+        if let Some(&lo) = e.iter().min() {
+            for &i in &e {
+                first[i] = first[i].min(lo);
+            }
         }
     }
-    let (mut kb, mut mb) = (Band::zeros(n, bw), Band::zeros(n, bw));
+    let mut kb = Band::with_profile(first);
+    let mut mb = kb.clone();
     let c = c_m(m);
     for (rect, nodes) in &mesh.elements {
         let (ke, me) = element::matrices(rect, m, d, density_kg_m3);

@@ -1,26 +1,39 @@
 //! The lowest eigenpairs of K φ = λ M φ for band-stored symmetric K ≥ 0 and M > 0.
 //!
-//! Subspace iteration with Rayleigh–Ritz (Bathe & Wilson, *Numerical Methods in Finite Element
-//! Analysis*, 1976): p = max(2k, k + 8) vectors are iterated with (K + sM)⁻¹ M (band Cholesky,
-//! O(n b²) once), M-orthonormalised and projected; the p × p projected problem is solved by
-//! faer's self-adjoint eigen-solver. K is factored as it is when the body is clamped; for a
-//! free body at m ≤ 1 (rigid motions, λ = 0) the shift s = 10⁻⁶ max_i K_ii / M_ii makes
-//! K + sM positive definite with a condition number near 10⁶ (a free body whose elastic λ lie
-//! far below s converges slowly and may end in [`EigenError::NoConvergence`]). Iteration stops when each of the k wanted
-//! eigenvalues changes by less than [`RTOL`] of the largest wanted one in one step. Problems of at most
-//! [`DENSE_MAX`] equations are solved densely (Cholesky of M, self-adjoint eigen of L⁻¹KL⁻ᵀ).
+//! Shift-invert block Lanczos with full reorthogonalisation (Grimes, Lewis & Simon, "A shifted
+//! block Lanczos algorithm for solving sparse symmetric generalized eigenproblems", SIAM J.
+//! Matrix Anal. Appl., 1994): an M-orthonormal basis Q of the block Krylov space of
+//! A = (K + sM)⁻¹ M from a block of start vectors is built one vector at a time (band Cholesky
+//! of K + sM once in profile storage, O(Σ wᵢ²) for row widths wᵢ; then per vector one band solve, one product with M and classical
+//! Gram–Schmidt twice against every earlier vector); after each block the Rayleigh quotient
+//! H = Qᵀ M A Q (from the Gram–Schmidt coefficients) is solved by faer's self-adjoint
+//! eigen-solver and its largest Ritz values θ give λ = 1/θ − s. A block of b vectors finds
+//! eigenvalues of multiplicity up to b: [`BLOCK`] for a free body (a double zero at m = 1),
+//! [`BLOCK_CLAMPED`] for a clamped one.
+//! K is factored as it is when the body is clamped (s = 0); for a free body at m ≤ 1 (rigid
+//! motions, λ = 0) the shift s = 10⁻⁶ max_i K_ii / M_ii makes K + sM positive definite.
+//! Iteration stops when each of the k wanted eigenvalues changes by less than [`RTOL`] of the
+//! largest wanted one from one block to the next. Problems of at most [`DENSE_MAX`] equations
+//! are solved densely (Cholesky of M, self-adjoint eigen of L⁻¹KL⁻ᵀ).
 
 use faer::{Mat, Par, Side};
 
 use super::assemble::Band;
 
-/// Change of each wanted (shifted) eigenvalue between two iterations, relative to the largest
-/// wanted one, that counts as converged, on top of a round-off floor of 100 ε max K_ii/M_ii:
-/// 10⁻¹⁰ is above the round-off of the Rayleigh quotient of a ring's modes; the eigenvectors
-/// then hold about 5 digits.
+/// Change of each wanted eigenvalue between two blocks, relative to the largest wanted one,
+/// that counts as converged, on top of a round-off floor of 100 ε max K_ii/M_ii: 10⁻¹⁰ is
+/// above the round-off of the Rayleigh quotient of a ring's modes; the eigenvectors then hold
+/// about 5 digits.
 pub const RTOL: f64 = 1e-10;
-/// Iterations before [`EigenError::NoConvergence`].
-pub const MAX_ITER: usize = 500;
+/// Largest Krylov basis before [`EigenError::NoConvergence`] (or the order, if smaller).
+pub const MAX_BASIS: usize = 600;
+/// Vectors per Lanczos block for a free body (`singular`): the largest multiplicity of an
+/// eigenvalue that is found (its rigid motions: 2 at m = 1).
+pub const BLOCK: usize = 4;
+/// Vectors per Lanczos block for a clamped body: a clamped body's set of one harmonic has no
+/// multiplicity by symmetry; 2 still finds an accidental double eigenvalue (two modes crossing
+/// as a dimension changes).
+pub const BLOCK_CLAMPED: usize = 2;
 /// Order up to which the dense solver is used.
 pub const DENSE_MAX: usize = 120;
 
@@ -30,58 +43,69 @@ pub enum EigenError {
     /// K + sM or M is not positive definite (a zero density or a degenerate element).
     #[error("the shifted stiffness or the mass matrix is not positive definite")]
     NotPositiveDefinite,
-    /// The subspace iteration or the dense solver did not converge.
+    /// The Lanczos iteration or the dense solver did not converge.
     #[error("the eigen-solver did not converge")]
     NoConvergence,
 }
 
-/// In-place band Cholesky A = L Lᵀ (L in the lower band).
+/// In-place profile Cholesky A = L Lᵀ (L in the lower profile of A, which holds its fill).
 pub fn cholesky(a: &mut Band) -> Result<(), EigenError> {
-    let bw = a.bw;
     for i in 0..a.n {
-        let j0 = i.saturating_sub(bw);
-        for j in j0..=i {
-            let k0 = j0.max(j.saturating_sub(bw));
-            let mut s = a.data[a.at(i, j)];
-            for k in k0..j {
-                s -= a.data[a.at(i, k)] * a.data[a.at(j, k)];
-            }
-            let at = a.at(i, j);
-            if j == i {
-                if s <= 0.0 || !s.is_finite() {
-                    return Err(EigenError::NotPositiveDefinite);
-                }
-                a.data[at] = s.sqrt();
-            } else {
-                a.data[at] = s / a.data[a.at(j, j)];
-            }
+        let fi = a.first(i);
+        let (s0, s1) = (a.row_start(i), a.row_start(i) + i - fi + 1);
+        let starts: Vec<(usize, usize)> = (fi..i).map(|j| (a.first(j), a.row_start(j))).collect();
+        let (before, rest) = a.data.split_at_mut(s0);
+        let row_i = &mut rest[..s1 - s0];
+        // Row j (< i) lies in `before`; (i, k) at k − fi, (j, k) at k − fj.
+        for (j, &(fj, sj)) in (fi..i).zip(&starts) {
+            let k0 = fi.max(fj);
+            let row_j = &before[sj..=sj + j - fj];
+            let s = row_i[j - fi] - dot(&row_i[k0 - fi..j - fi], &row_j[k0 - fj..j - fj]);
+            row_i[j - fi] = s / row_j[j - fj];
         }
+        let (off, diag) = row_i.split_at_mut(i - fi);
+        let s = diag[0] - dot(off, off);
+        if s <= 0.0 || !s.is_finite() {
+            return Err(EigenError::NotPositiveDefinite);
+        }
+        diag[0] = s.sqrt();
     }
     Ok(())
 }
 
 /// Solve L Lᵀ x = b in place for the factor of [`cholesky`].
 pub fn solve(l: &Band, x: &mut [f64]) {
-    let bw = l.bw;
     for i in 0..l.n {
-        let j0 = i.saturating_sub(bw);
-        let mut s = x[i];
-        for j in j0..i {
-            s -= l.data[l.at(i, j)] * x[j];
-        }
-        x[i] = s / l.data[l.at(i, i)];
+        let j0 = l.first(i);
+        let (off, diag) = l.row(i).split_at(i - j0);
+        let s = x[i] - dot(off, &x[j0..i]);
+        x[i] = s / diag[0];
     }
     for i in (0..l.n).rev() {
-        x[i] /= l.data[l.at(i, i)];
+        let j0 = l.first(i);
+        let (off, diag) = l.row(i).split_at(i - j0);
+        x[i] /= diag[0];
         let xi = x[i];
-        for j in i.saturating_sub(bw)..i {
-            x[j] -= l.data[l.at(i, j)] * xi;
-        }
+        x[j0..i].iter_mut().zip(off).for_each(|(a, b)| *a -= b * xi);
     }
 }
 
+/// Dot product in four independent sums (vectorises; the order of the additions is fixed).
 fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// Deterministic start vectors in [−1, 1] (SplitMix64).
@@ -99,35 +123,98 @@ fn start_vector(n: usize, seed: u64) -> Vec<f64> {
         .collect()
 }
 
-/// M-orthonormalise the columns of `x` (modified Gram–Schmidt, twice); a column that is
-/// (numerically) dependent on the previous ones is replaced by a fresh start vector.
-fn m_orthonormalise(m: &Band, x: &mut [Vec<f64>], seed: &mut u64) {
-    let n = m.n;
-    let mut mx: Vec<Vec<f64>> = Vec::with_capacity(x.len());
-    let mut tmp = vec![0.0; n];
-    for j in 0..x.len() {
+/// An M-orthonormal basis q₀, q₁, … with M qᵢ kept, and the Gram–Schmidt coefficients of
+/// every A q_j: `coef[j][i]` = qᵢᵀ M A q_j for the i before the vector A q_j became.
+struct Basis<'a> {
+    m: &'a Band,
+    q: Vec<Vec<f64>>,
+    mq: Vec<Vec<f64>>,
+    coef: Vec<Vec<f64>>,
+    seed: u64,
+}
+
+impl<'a> Basis<'a> {
+    fn new(m: &'a Band) -> Self {
+        Self {
+            m,
+            q: Vec::new(),
+            mq: Vec::new(),
+            coef: Vec::new(),
+            seed: 1000,
+        }
+    }
+
+    /// Orthogonalise `w` against the basis (classical Gram–Schmidt, twice) and append it;
+    /// returns the coefficients and the norm left. A vector that is (numerically) dependent on
+    /// the basis is replaced by fresh start vectors (coefficients then belong to `w`, norm 0);
+    /// nothing is appended once the basis spans the space.
+    fn push(&mut self, w: Vec<f64>) -> (Vec<f64>, f64) {
+        let n = self.m.n;
+        let (mut coef, mut first) = (vec![0.0; self.q.len()], None);
+        let mut w = w;
         for attempt in 0..4 {
-            m.mul(&x[j], &mut tmp);
-            let norm0 = dot(&x[j], &tmp).max(0.0).sqrt();
-            for _ in 0..2 {
-                for (i, mxi) in mx.iter().enumerate() {
-                    let c = dot(mxi, &x[j]);
-                    let (xi, xj) = (x[i].clone(), &mut x[j]);
-                    xj.iter_mut().zip(&xi).for_each(|(a, b)| *a -= c * b);
-                }
-            }
-            m.mul(&x[j], &mut tmp);
-            let norm = dot(&x[j], &tmp).max(0.0).sqrt();
-            if norm > 1e-10 * norm0 && norm > 0.0 || attempt == 3 {
-                let inv = if norm > 0.0 { 1.0 / norm } else { 0.0 };
-                x[j].iter_mut().for_each(|v| *v *= inv);
-                tmp.iter_mut().for_each(|v| *v *= inv);
+            if self.q.len() >= n {
                 break;
             }
-            *seed += 1;
-            x[j] = start_vector(n, *seed);
+            let mut mw = vec![0.0; n];
+            self.m.mul(&w, &mut mw);
+            let norm0 = dot(&w, &mw).max(0.0).sqrt();
+            let mut c = vec![0.0; self.q.len()];
+            for _ in 0..2 {
+                for (i, (qi, mqi)) in self.q.iter().zip(&self.mq).enumerate() {
+                    let ci = dot(mqi, &w);
+                    c[i] += ci;
+                    w.iter_mut().zip(qi).for_each(|(a, b)| *a -= ci * b);
+                    mw.iter_mut().zip(mqi).for_each(|(a, b)| *a -= ci * b);
+                }
+            }
+            let norm = dot(&w, &mw).max(0.0).sqrt();
+            if first.is_none() {
+                first = Some(norm);
+                coef = c;
+            }
+            if norm > 1e-10 * norm0 && norm.is_finite() {
+                let inv = 1.0 / norm;
+                w.iter_mut().for_each(|v| *v *= inv);
+                mw.iter_mut().for_each(|v| *v *= inv);
+                self.q.push(w);
+                self.mq.push(mw);
+                let norm = if attempt == 0 { norm } else { 0.0 };
+                return (coef, norm);
+            }
+            self.seed += 1;
+            w = start_vector(n, self.seed);
         }
-        mx.push(tmp.clone());
+        (coef, 0.0)
+    }
+
+    /// Append the Krylov vector A q_j (A = factor⁻¹ M) and keep its coefficients.
+    fn expand(&mut self, factor: &Band, j: usize) {
+        let mut w = self.mq[j].clone();
+        solve(factor, &mut w);
+        let (mut c, norm) = self.push(w);
+        c.push(norm);
+        self.coef.push(c);
+    }
+
+    /// The `count` largest Ritz values θ of the first `d` vectors (descending) and their
+    /// coefficient vectors.
+    fn ritz(&self, d: usize, count: usize) -> Result<(Vec<f64>, Vec<Vec<f64>>), EigenError> {
+        let h = Mat::<f64>::from_fn(d, d, |i, j| {
+            let (lo, hi) = if i <= j { (i, j) } else { (j, i) };
+            self.coef[hi].get(lo).copied().unwrap_or(0.0)
+        });
+        let evd = h
+            .self_adjoint_eigen(Side::Lower)
+            .map_err(|_| EigenError::NoConvergence)?;
+        let (u, s) = (evd.U(), evd.S());
+        let pick: Vec<usize> = (0..count.min(d)).map(|k| d - 1 - k).collect();
+        let theta = pick.iter().map(|&c| s[c]).collect();
+        let y = pick
+            .iter()
+            .map(|&c| (0..d).map(|r| u[(r, c)]).collect())
+            .collect();
+        Ok((theta, y))
     }
 }
 
@@ -139,26 +226,12 @@ pub fn lowest(
     count: usize,
     singular: bool,
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), EigenError> {
-    lowest_from(k, m, count, singular, &mut Vec::new())
-}
-
-/// [`lowest`] started from the subspace `start` when it holds p vectors of order n (the
-/// converged subspace of a neighbouring harmonic on the same equations converges in a few
-/// iterations), else from pseudo-random vectors; `start` is left holding the final p vectors.
-pub fn lowest_from(
-    k: &Band,
-    m: &Band,
-    count: usize,
-    singular: bool,
-    start: &mut Vec<Vec<f64>>,
-) -> Result<(Vec<f64>, Vec<Vec<f64>>), EigenError> {
     let n = k.n;
     let count = count.min(n);
     if n <= DENSE_MAX {
         let (l, v) = dense(k, m)?;
         return Ok((l[..count].to_vec(), v[..count].to_vec()));
     }
-    let p = (2 * count).max(count + 8).min(n);
     let ratio = (0..n)
         .map(|i| k.get(i, i) / m.get(i, i))
         .fold(0.0_f64, f64::max);
@@ -168,61 +241,54 @@ pub fn lowest_from(
         .iter_mut()
         .zip(&m.data)
         .for_each(|(x, y)| *x += shift * y);
-    let shifted = a.clone();
     cholesky(&mut a)?;
-    let mut seed = 1u64;
-    let mut x: Vec<Vec<f64>> = if start.len() == p && start.iter().all(|v| v.len() == n) {
-        std::mem::take(start)
-    } else {
-        (0..p as u64).map(|s| start_vector(n, s + 1000)).collect()
-    };
-    let mut prev = vec![f64::INFINITY; p];
-    let mut y = vec![0.0; n];
-    for _ in 0..MAX_ITER {
-        for col in x.iter_mut() {
-            m.mul(col, &mut y);
-            solve(&a, &mut y);
-            col.copy_from_slice(&y);
+    let block = if singular { BLOCK } else { BLOCK_CLAMPED };
+    let mut basis = Basis::new(m);
+    for s in 0..block as u64 {
+        basis.push(start_vector(n, s + 1));
+    }
+    // Floor: the round-off of a Rayleigh quotient, about ε max K_ii/M_ii (thin plates have
+    // λ far below the element ratio, where 10⁻¹⁰ of λ is below round-off).
+    let floor = 100.0 * f64::EPSILON * ratio;
+    let limit = MAX_BASIS.min(n);
+    let mut prev: Option<Vec<f64>> = None;
+    let mut done = 0;
+    while done < basis.q.len() {
+        let next = (done + block).min(basis.q.len());
+        for j in done..next {
+            basis.expand(&a, j);
         }
-        m_orthonormalise(m, &mut x, &mut seed);
-        let ax: Vec<Vec<f64>> = x
-            .iter()
-            .map(|c| {
-                let mut v = vec![0.0; n];
-                shifted.mul(c, &mut v);
-                v
-            })
-            .collect();
-        let kr = Mat::<f64>::from_fn(p, p, |i, j| 0.5 * (dot(&x[i], &ax[j]) + dot(&x[j], &ax[i])));
-        let evd = kr
-            .self_adjoint_eigen(Side::Lower)
-            .map_err(|_| EigenError::NoConvergence)?;
-        let q = evd.U();
-        let mu: Vec<f64> = (0..p).map(|i| evd.S()[i]).collect();
-        x = (0..p)
-            .map(|c| {
-                let mut v = vec![0.0; n];
-                for (r, xr) in x.iter().enumerate() {
-                    let w = q[(r, c)];
-                    v.iter_mut().zip(xr).for_each(|(a, b)| *a += w * b);
-                }
-                v
-            })
-            .collect();
-        // Measured against the unshifted top eigenvalue, so a shift far above the wanted
-        // eigenvalues cannot stop the iteration early.
-        // Floor: the round-off of a Rayleigh quotient, about ε max K_ii/M_ii (thin plates
-        // have λ far below the element ratio, where 10⁻¹⁰ of λ is below round-off).
-        let floor = 100.0 * f64::EPSILON * ratio;
-        let top = (mu[count - 1] - shift).abs().max(f64::MIN_POSITIVE);
-        let done = (0..count).all(|i| (mu[i] - prev[i]).abs() <= RTOL * top + floor);
-        prev = mu;
-        if done {
-            let lambdas = prev[..count].iter().map(|u| u - shift).collect();
-            start.clone_from(&x);
-            x.truncate(count);
-            return Ok((lambdas, x));
+        done = next;
+        if done < count {
+            continue;
         }
+        let (theta, y) = basis.ritz(done, count)?;
+        if theta.iter().any(|&t| t <= 0.0 || !t.is_finite()) {
+            return Err(EigenError::NoConvergence);
+        }
+        let lambdas: Vec<f64> = theta.iter().map(|t| 1.0 / t - shift).collect();
+        let top = lambdas[count - 1].abs().max(f64::MIN_POSITIVE);
+        let converged = prev
+            .as_ref()
+            .is_some_and(|p| (0..count).all(|i| (lambdas[i] - p[i]).abs() <= RTOL * top + floor));
+        // A basis that spans the space gives the exact pairs.
+        if converged || done >= n {
+            let vecs = y
+                .iter()
+                .map(|yc| {
+                    let mut v = vec![0.0; n];
+                    for (w, qr) in yc.iter().zip(&basis.q) {
+                        v.iter_mut().zip(qr).for_each(|(a, b)| *a += w * b);
+                    }
+                    v
+                })
+                .collect();
+            return Ok((lambdas, vecs));
+        }
+        if done >= limit {
+            break;
+        }
+        prev = Some(lambdas);
     }
     Err(EigenError::NoConvergence)
 }
@@ -273,12 +339,12 @@ mod tests {
         b
     }
 
-    /// Subspace iteration agrees with the dense solver on a free–free chain with a
-    /// four-fold zero eigenvalue (four decoupled chains): eigenvalues to 1e-9 relative of the
-    /// largest wanted one (the convergence test is 1e-10 per step), and all four zero
-    /// eigenvalues found.
+    /// Block Lanczos agrees with the dense solver on a free–free chain with a four-fold zero
+    /// eigenvalue (four decoupled chains, the largest multiplicity a block of [`BLOCK`]
+    /// finds): eigenvalues to 1e-9 relative of the largest wanted one (the convergence test is
+    /// 1e-10 per block), and all four zero eigenvalues found.
     #[test]
-    fn subspace_iteration_matches_dense() {
+    fn block_lanczos_matches_dense() {
         let n = 2 * (DENSE_MAX + 30);
         let half = n / 2;
         // Graph Laplacian of the edges (i, i + 2) that do not cross `half`: four chains

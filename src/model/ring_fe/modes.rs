@@ -193,8 +193,6 @@ pub fn solve_all(
     let d = element::elasticity(mat.youngs_pa, mat.poisson);
     let mut modes = Vec::new();
     let mut dof = 0;
-    // The converged subspace of harmonic m starts harmonic m + 1 (same equations for m ≥ 1).
-    let mut warm = Vec::new();
     for m in 0..=opts.harmonic_max {
         let sets: &[Set] = if m == 0 {
             &[Set::RadialAxial, Set::Torsional]
@@ -209,18 +207,11 @@ pub fn solve_all(
             }
             let (k, mm) = assemble::assemble(mesh, m, &d, mat.density_kg_m3, &map, n);
             let rigid = rigid_count(mesh, m);
-            let start = if set == Set::Full {
-                &mut warm
-            } else {
-                &mut Vec::new()
-            };
-            let (lambdas, vecs) =
-                eigen::lowest_from(&k, &mm, opts.modes_per_harmonic, rigid > 0, start).map_err(
-                    |source| RingFeError::Eigen {
-                        harmonic: m,
-                        source,
-                    },
-                )?;
+            let (lambdas, vecs) = eigen::lowest(&k, &mm, opts.modes_per_harmonic, rigid > 0)
+                .map_err(|source| RingFeError::Eigen {
+                    harmonic: m,
+                    source,
+                })?;
             for (rank, (lam, v)) in lambdas.into_iter().zip(vecs).enumerate() {
                 let ctx = Ctx {
                     mesh,
