@@ -472,6 +472,11 @@ pub struct RingBody {
     /// The structure's static support stiffness at the mesh circle ([`RingBody::with_fe`],
     /// whenever a structure is given): the default supports of the rigid ring.
     pub support: Option<SupportStiffness>,
+    /// The default supports of the modal ring's body when the structure's modes are coupled:
+    /// [`Self::support`] with the quasi-static radial compliance of the coupled m = 1 modes
+    /// taken out ([`ring_fe::statics::modal_radial_compliance`]), so the structure's m = 1
+    /// static compliance at the mesh is counted once (docs/RING.md, "The rigid limit").
+    pub modal_support: Option<SupportStiffness>,
 }
 
 impl RingBody {
@@ -513,6 +518,7 @@ impl RingBody {
             calculix,
             fe_modes: None,
             support: None,
+            modal_support: None,
         })
     }
 
@@ -546,6 +552,21 @@ impl RingBody {
             let fe = cache
                 .modes(&st.section, &elastic, &opts, &probes)
                 .map_err(err)?;
+            let top = settings.max_frequency_hz.unwrap_or(f64::INFINITY);
+            let coupled = fe.modes.iter().filter(|f| f.freq_hz <= top);
+            let c = ring_fe::statics::modal_radial_compliance(coupled);
+            let held = support.less_radial_compliance(c).ok_or_else(|| {
+                map.error(
+                    "ring.structure",
+                    format!(
+                        "the coupled m = 1 modes' quasi-static radial compliance at the mesh \
+                         circle ({c:.4e} m/N) is not below the structure's static compliance \
+                         ({:.4e} m/N)",
+                        1.0 / support.radial_n_per_m
+                    ),
+                )
+            })?;
+            self.modal_support = Some(held);
             self.fe_modes = Some(fe);
         }
         Ok(self)

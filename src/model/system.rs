@@ -432,9 +432,12 @@ pub fn ring_analysis_key(
 /// stiffness of the m = 1 solution, `supports.ring_torsional_n_per_m` = the torsional
 /// stiffness of the m = 0 solution on the lumped ring's u = r θ, both times
 /// `ring.stiffness_scale` (which stands for the ring body's E: it scales the modal stiffnesses
-/// the same way; docs/RING.md, "The rigid limit"). Keys set in `[supports]` are kept.
+/// the same way; docs/RING.md, "The rigid limit"). When the structure's modes are coupled the
+/// radial support is the static one less the coupled m = 1 modes' quasi-static compliance
+/// (`RingBody::modal_support`), so that compliance is counted once. Keys set in `[supports]`
+/// are kept.
 fn structure_supports(raw: &RawSystem, body: &RingBody, scale: f64, lumped: &mut LumpedParams) {
-    let Some(k) = &body.support else {
+    let Some(k) = body.modal_support.as_ref().or(body.support.as_ref()) else {
         return;
     };
     let s = raw.supports.as_ref();

@@ -2,7 +2,7 @@
 //! `ring-fit` command on real files, and the ring structure's rigid limit.
 
 use gearsweep::model::reference::published;
-use gearsweep::model::ring::fe_inputs;
+use gearsweep::model::ring::{Orientation, fe_inputs};
 use gearsweep::model::ring_fe::{FeOptions, RingFeCache};
 use gearsweep::model::ring_fit::{compare, targets};
 use gearsweep::model::system::System;
@@ -107,13 +107,16 @@ const METRICS: [&str; 5] = [
 
 /// The rigid limit of the ring structure (docs/RING.md §7.3, §7.6): `ring.stiffness_scale`
 /// stands for the structure's E (modal stiffnesses and the default static supports alike).
-/// With the structure 10⁴× stiffer the coupled run's metrics equal those of the rigid ring
-/// resting on that structure's own static stiffness within 0.5 % (measured: −0.34 % on the
-/// ring's RMS acceleration, the largest); 100× stiffer is not yet rigid (measured −26 %: the
-/// elastic shapes m ≥ 2 that no support spring holds still soften the ring meshes) and lies
-/// further away. With no ring mode coupled (`ring.max_frequency_hz` below every mode) the
-/// coupled run is the rigid run (measured within 7e-5: the modal path's start and
-/// step differ in the last digits; bound 1e-3). Both runs of a pair use the same time step.
+/// The rigid ring rests on the structure's static stiffness; the modal ring's body rests on
+/// that stiffness less the quasi-static compliance of the coupled m = 1 modes, so its m = 1
+/// compliance at the mesh circle (support plus modes, here summed from the coupled `RingMode`s,
+/// not from the FE) is the static one to round-off (bound 1e-9). With the structure 10⁴×
+/// stiffer the coupled run's metrics equal the rigid ring's within 0.5 % (measured: −0.35 % on
+/// the ring's RMS acceleration, the largest); 100× stiffer is not yet rigid (measured −25.5 %:
+/// the elastic shapes m ≠ 1 that no support spring holds still soften the ring meshes) and
+/// lies further away. With no ring mode coupled (`ring.max_frequency_hz` below every mode) the
+/// coupled run is the rigid run (measured within 7e-5: the modal path's start and step differ
+/// in the last digits; bound 1e-3). Both runs of a pair use the same time step.
 #[test]
 fn stiff_structure_ring_is_the_rigid_ring_on_its_static_supports() {
     let step = ("solver.steps_per_mesh_cycle", "1200");
@@ -123,8 +126,25 @@ fn stiff_structure_ring_is_the_rigid_ring_on_its_static_supports() {
     let rigid = fitted(&[step, stiff]);
     let k = rigid.ring_body().support.unwrap();
     assert!(rel(rigid.lumped().k_ring, 1e4 * k.radial_n_per_m) < 1e-12);
+    let flex = fitted(&[modal, step, stiff]);
+    let static_c = 1.0 / (1e4 * k.radial_n_per_m);
+    let modes_c: f64 = flex
+        .ring_model()
+        .as_ref()
+        .unwrap()
+        .modes
+        .iter()
+        .filter(|md| md.order == 1 && md.orientation == Orientation::Cos)
+        .map(|md| {
+            let w = 2.0 * std::f64::consts::PI * md.frequency_hz;
+            0.25 * (md.radial - md.tangential).powi(2) / (md.modal_mass * w * w)
+        })
+        .sum();
+    assert!(modes_c > 0.0);
+    let total_c = 1.0 / flex.lumped().k_ring + modes_c;
+    assert!(rel(total_c, static_c) < 1e-9, "{total_c} vs {static_c}");
     let a = run(&rigid);
-    let b = run(&fitted(&[modal, step, stiff]));
+    let b = run(&flex);
     for m in METRICS {
         let (x, y) = (a.f64(m), b.f64(m));
         assert!(

@@ -24,7 +24,7 @@ use super::assemble::{self, Set};
 use super::element;
 use super::mesh::Mesh;
 use super::section::Section;
-use super::{Elastic, FeOptions, RingFeError, checked_mesh, eigen};
+use super::{Elastic, Family, FeMode, FeOptions, ModeClass, RingFeError, checked_mesh, eigen};
 
 /// Static stiffness of the clamped body at its mesh surface.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -38,11 +38,42 @@ pub struct SupportStiffness {
 }
 
 impl SupportStiffness {
+    /// This stiffness with the radial compliance `modal_m_per_n` that coupled modes already
+    /// carry taken out: radial 1 / (1/k_r − c), torsional unchanged; `None` when c is not below
+    /// 1/k_r (the modes would be more compliant than the static solution).
+    pub fn less_radial_compliance(&self, modal_m_per_n: f64) -> Option<Self> {
+        let residual = 1.0 / self.radial_n_per_m - modal_m_per_n;
+        (residual > 0.0 && residual.is_finite()).then_some(Self {
+            radial_n_per_m: 1.0 / residual,
+            ..*self
+        })
+    }
+
     /// The torsional stiffness on the lumped model's coordinate u = r θ of radius `r_m`
     /// (k_θ / r², N/m).
     pub fn torsional_on_radius(&self, r_m: f64) -> f64 {
         self.torsional_n_m_per_rad / (r_m * r_m)
     }
+}
+
+/// The quasi-static radial compliance, m/N, that the m = 1 modes among `modes` add at the mesh
+/// circle (probe 0) for a force along x: Σ δ_k²/ω_k² over the symmetric twins of harmonic 1
+/// (rigid motions left out), with δ_k = (U − V)/2 of the unit-modal-mass shape at probe 0 (the
+/// x-translation of u_r = U cos θ, u_θ = V sin θ averaged round the circle) and ω_k² its modal
+/// stiffness per unit modal mass. A mode's antisymmetric twin carries the same compliance
+/// along y.
+pub fn modal_radial_compliance<'a>(modes: impl IntoIterator<Item = &'a FeMode>) -> f64 {
+    modes
+        .into_iter()
+        .filter(|f| f.harmonic == 1 && f.family == Family::Symmetric)
+        .filter(|f| f.class != ModeClass::RigidBody && f.freq_hz > 0.0)
+        .filter_map(|f| {
+            let [u, v, _] = *f.at_probes.first()?;
+            let omega = 2.0 * std::f64::consts::PI * f.freq_hz;
+            let delta = 0.5 * (u - v);
+            Some(delta * delta / (omega * omega))
+        })
+        .sum()
 }
 
 /// The cylinder r = `r_m`, z = `z_min_m`..`z_max_m` of the section where the loads act.
