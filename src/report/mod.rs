@@ -18,6 +18,7 @@ pub mod peaks;
 pub mod plot;
 pub mod predict;
 pub mod render;
+pub mod ring_design;
 pub mod runfig;
 pub mod validation;
 
@@ -169,6 +170,7 @@ pub fn generate(dir: &Path, opts: &Options) -> Result<Summary, ReportError> {
     sections.push(sr);
     sections.push(campbell_section(&ds, &groups, &mut figures));
     sections.push(tolerance_section(&ds, &mut figures));
+    sections.push(ring_design::section(&groups, &mut figures));
 
     let mut written = Vec::new();
     for f in &figures {

@@ -12,6 +12,7 @@ mod report;
 mod resonances;
 mod ring;
 mod ring_cmd;
+mod ring_design;
 mod ring_fit;
 mod schema;
 mod signals;
