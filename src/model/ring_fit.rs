@@ -42,7 +42,7 @@ use crate::source::{SourceMap, SpecError};
 pub const FD_STEP: f64 = 0.02;
 
 /// The keys of `[ring.structure]` a fit may vary (each must be written in the system file).
-pub const FIT_KEYS: [&str; 9] = [
+pub const FIT_KEYS: [&str; 11] = [
     "rim_thickness_mm",
     "rim_width_mm",
     "rim_inner_diameter_mm",
@@ -52,6 +52,8 @@ pub const FIT_KEYS: [&str; 9] = [
     "web.inset_mm",
     "flange.thickness_mm",
     "flange.length_mm",
+    "flange.position_mm",
+    "clamp.circle_diameter_mm",
 ];
 
 /// The harmonic a Table 2 mode of type `kind` is matched with (module docs): the nodal
@@ -239,6 +241,8 @@ fn slot<'a>(s: &'a mut RawRingStructure, key: &str) -> Option<&'a mut f64> {
         "web.inset_mm" => s.web.as_mut().and_then(|w| w.inset_mm.as_mut()),
         "flange.thickness_mm" => s.flange.as_mut().map(|f| &mut f.thickness_mm),
         "flange.length_mm" => s.flange.as_mut().map(|f| &mut f.length_mm),
+        "flange.position_mm" => s.flange.as_mut().and_then(|f| f.position_mm.as_mut()),
+        "clamp.circle_diameter_mm" => s.clamp.as_mut().and_then(|c| c.circle_diameter_mm.as_mut()),
         _ => None,
     }
 }

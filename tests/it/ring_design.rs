@@ -115,7 +115,7 @@ fn read_csv(p: &Path) -> Vec<Row> {
 /// from `gearsweep resonances --json` on a system file written with that web.
 fn resonance_3nd_rpm(dir: &Path, t_mm: f64) -> f64 {
     let text = std::fs::read_to_string(system("paper-l-ring-fitted.toml")).unwrap();
-    let from = "thickness_mm = 1.386";
+    let from = "thickness_mm = 1.432";
     assert!(text.contains(from), "`{from}` not in the fitted system");
     let sys = write(
         dir,

@@ -26,34 +26,61 @@ fn fitted(sets: &[(&str, &str)]) -> System {
     .unwrap()
 }
 
-/// The reconstruction as far as it goes (docs/RING.md §7.2). The acceptance asks for ≤ 2 %
-/// RMS over Table 2's 20 frequencies and Table 2's order of families; the best fit reached
-/// (rim, web, end clamp; a flange and a teeth layer fitted to zero) is 4.21 % RMS, so this
-/// checks what is reached and says so: RMS ≤ 4.5 %, the twelve in-plane nodal-diameter modes
-/// (1–12 of Table 2, the families 3 4 2 5 1 6 ND in Table 2's order, all doublets) within 4 %,
-/// and the first 12 FE modes in Table 2's order. The misfit is in the axial and
-/// torsional modes (nodal circle up swing, coupling types 1 and 2, 5–9 % high) and in the order
-/// above mode 12 (7ND below the first m = 0 mode; 8ND as the 20th mode).
-#[test]
-fn fitted_paper_ring_against_table2() {
+/// The fitted ring against Table 2 on an FE refinement.
+fn fitted_comparison(opts: &FeOptions) -> gearsweep::model::ring_fit::Comparison {
     let sys = fitted(&[]);
     let st = sys.ring_body().structure.as_ref().unwrap();
     let (elastic, probes) = fe_inputs(st, sys.material());
     let fe = RingFeCache::new()
-        .modes(&st.section, &elastic, &FeOptions::default(), &probes)
+        .modes(&st.section, &elastic, opts, &probes)
         .unwrap();
-    let t = targets(&published().paper.table2.modes).unwrap();
-    let c = compare(&fe, &t);
-    assert!(c.rms <= 0.045, "RMS deviation {:.4}", c.rms);
-    for r in &c.residuals[..12] {
-        let d = r.deviation.unwrap();
-        assert!(d.abs() < 0.04, "order {}: {d:+.4}", r.target.order);
-    }
-    assert_eq!(c.pattern_paper[..12], c.pattern_fe[..12]);
+    compare(&fe, &targets(&published().paper.table2.modes).unwrap())
+}
+
+/// The reconstruction (docs/RING.md §7.2): the shipped rim, web and flange held on one bolt
+/// circle meet the acceptance on the default refinement: RMS deviation over Table 2's 20
+/// modes ≤ 2 % (1.54 % reached), Table 2's order of families and doublet/single pattern, and
+/// no mode off by more than 5 % (coupling type 2, −4.49 %, the largest); the twelve in-plane
+/// nodal-diameter modes (1–12) within 2.5 % (3ND, −2.18 %, the largest).
+#[test]
+fn fitted_paper_ring_against_table2() {
+    let c = fitted_comparison(&FeOptions::default());
+    assert!(c.rms <= 0.02, "RMS deviation {:.4}", c.rms);
     assert!(
-        !c.pattern_matches(),
-        "the full pattern now matches: update docs/RING.md §7.2"
+        c.pattern_matches(),
+        "{:?} against {:?}",
+        c.pattern_fe,
+        c.pattern_paper
     );
+    for (i, r) in c.residuals.iter().enumerate() {
+        let d = r.deviation.unwrap();
+        let bound = if i < 12 { 0.025 } else { 0.05 };
+        assert!(d.abs() < bound, "order {}: {d:+.4}", r.target.order);
+    }
+}
+
+/// The fit is no artefact of the 5 mm mesh: with 2.5 mm elements (every interval of the
+/// section cut twice as fine) the same structure stays within 2 % RMS with Table 2's pattern,
+/// and no frequency moves by more than 1 % (measured: docs/RING.md §7.2).
+#[test]
+fn fitted_paper_ring_on_a_finer_mesh() {
+    let coarse = fitted_comparison(&FeOptions::default());
+    let fine = fitted_comparison(&FeOptions {
+        element_size_m: 0.0025,
+        ..FeOptions::default()
+    });
+    let mut largest: f64 = 0.0;
+    for (a, b) in coarse.residuals.iter().zip(&fine.residuals) {
+        let (fa, fb) = (a.fe_hz.unwrap(), b.fe_hz.unwrap());
+        largest = largest.max(((fb - fa) / fa).abs());
+    }
+    eprintln!(
+        "finer mesh: RMS {:.5}, largest change {largest:.5}",
+        fine.rms
+    );
+    assert!(fine.rms <= 0.02, "RMS deviation {:.4}", fine.rms);
+    assert!(fine.pattern_matches(), "{:?}", fine.pattern_fe);
+    assert!(largest < 0.01, "largest change {largest:.4}");
 }
 
 /// `gearsweep ring-fit … --max-iterations 0 --json` on the shipped file fits the keys it
@@ -78,11 +105,17 @@ fn ring_fit_command_reports_the_residuals_of_a_system() {
         .collect();
     assert_eq!(
         keys,
-        ["rim_thickness_mm", "web.thickness_mm", "web.length_mm"],
+        [
+            "rim_thickness_mm",
+            "web.thickness_mm",
+            "web.length_mm",
+            "flange.thickness_mm",
+            "flange.length_mm"
+        ],
         "the default keys the file writes"
     );
     let rms = v["fitted"]["rms"].as_f64().unwrap();
-    assert!(rms <= 0.045, "{rms}");
+    assert!(rms <= 0.02, "{rms}");
     let out = run(&[
         "ring-fit",
         p,
