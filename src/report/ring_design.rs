@@ -275,47 +275,11 @@ fn axis_src(key: &str) -> String {
     format!("runs:{}", crate::sweep::plan::column_name(key))
 }
 
-/// The left panel of a row: the peak speeds (points), the speed of the largest fluctuation and
-/// the predicted speeds per family (lines, solid when excitable, dashed when not).
-fn speeds_panel(row: &DesignRow, key: &str) -> Panel {
-    let xs = axis_src(key);
-    let peak_pts = row
-        .designs
-        .iter()
-        .flat_map(|d| {
-            d.peaks.iter().map(|p| {
-                Pt::new(
-                    &p.run_id,
-                    &xs,
-                    d.value,
-                    format!("runs:{SPEED_COL} at a peak of {RIM_COL}"),
-                    p.sun_speed_rpm,
-                )
-            })
-        })
-        .collect();
-    let top_pts = row
-        .designs
-        .iter()
-        .map(|d| {
-            Pt::new(
-                &d.largest.run_id,
-                &xs,
-                d.value,
-                format!("runs:{SPEED_COL} at the largest {RIM_COL}"),
-                d.largest.sun_speed_rpm,
-            )
-        })
-        .collect();
-    let mut series = vec![
-        Series::new(
-            "simulated peaks of the rim fluctuation",
-            GREY,
-            Style::Points,
-            peak_pts,
-        ),
-        Series::new("largest rim fluctuation", 3, Style::Points, top_pts),
-    ];
+/// The predicted speeds of a row as one series per family (order m, rank), joined over the
+/// designs: solid with a marker per design when excitable, dashed when not, a point when the
+/// family lies inside the speeds at one design only.
+fn family_series(row: &DesignRow, xs: &str) -> Vec<Series> {
+    let mut series = Vec::new();
     let mut families: BTreeMap<(u32, usize), Vec<(Pt, bool)>> = BTreeMap::new();
     for d in &row.designs {
         for q in &d.predicted {
@@ -323,7 +287,7 @@ fn speeds_panel(row: &DesignRow, key: &str) -> Panel {
             families
                 .entry((q.order, q.rank))
                 .or_default()
-                .push((Pt::new("", &xs, d.value, src, q.sun_speed_rpm), q.excitable));
+                .push((Pt::new("", xs, d.value, src, q.sun_speed_rpm), q.excitable));
         }
     }
     for ((m, rank), pts) in families {
@@ -347,6 +311,51 @@ fn speeds_panel(row: &DesignRow, key: &str) -> Panel {
             )
         })
     }
+    series
+}
+
+/// The left panel of a row: the peak speeds (points), the speed of the largest fluctuation and
+/// the predicted speeds per family (lines, solid when excitable, dashed when not).
+fn speeds_panel(row: &DesignRow, key: &str) -> Panel {
+    let xs = axis_src(key);
+    let peak_pts = row
+        .designs
+        .iter()
+        .flat_map(|d| {
+            d.peaks.iter().map(|p| {
+                Pt::new(
+                    &p.run_id,
+                    &xs,
+                    d.value,
+                    format!("runs:{SPEED_COL}"),
+                    p.sun_speed_rpm,
+                )
+            })
+        })
+        .collect();
+    let top_pts = row
+        .designs
+        .iter()
+        .map(|d| {
+            Pt::new(
+                &d.largest.run_id,
+                &xs,
+                d.value,
+                format!("runs:{SPEED_COL}"),
+                d.largest.sun_speed_rpm,
+            )
+        })
+        .collect();
+    let mut series = vec![
+        Series::new(
+            "simulated peaks of the rim fluctuation",
+            GREY,
+            Style::Points,
+            peak_pts,
+        ),
+        Series::new("largest rim fluctuation", 3, Style::Points, top_pts),
+    ];
+    series.extend(family_series(row, &xs));
     let lo = row
         .designs
         .iter()
@@ -378,7 +387,7 @@ fn fluct_panel(row: &DesignRow, key: &str) -> Panel {
                 &d.largest.run_id,
                 &xs,
                 d.value,
-                format!("runs:{RIM_COL}*1000 (largest over the speeds)"),
+                format!("runs:{RIM_COL}*1000"),
                 d.largest.rim_fluct_m * 1000.0,
             )
         })
