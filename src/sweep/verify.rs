@@ -401,7 +401,12 @@ fn simulate(src: &ScanSource<'_>, speeds: &[f64], threads: usize) -> Result<Scan
         for (&c, curve) in cols.iter().zip(out.iter_mut()) {
             curve.1.push(value(c));
         }
-        contact.push(contact_cols.iter().map(|&c| value(c)).fold(f64::NAN, f64::max));
+        contact.push(
+            contact_cols
+                .iter()
+                .map(|&c| value(c))
+                .fold(f64::NAN, f64::max),
+        );
     }
     Ok((out, contact))
 }
