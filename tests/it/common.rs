@@ -69,3 +69,32 @@ pub fn paper_system(sets: &[(&str, &str)]) -> gearsweep::model::system::System {
     )
     .unwrap()
 }
+
+/// Write a sweep of `system` with `body` (the sweep file after its `name` and `system` lines)
+/// into `dir/name.toml` and run it into `dir/name` on 2 threads; returns the dataset folder.
+pub fn run_sweep_of(dir: &Path, name: &str, system: &Path, body: &str) -> PathBuf {
+    let sweep = write(
+        dir,
+        &format!("{name}.toml"),
+        &format!(
+            "name = \"{name}\"\nsystem = \"{}\"\n{body}",
+            system.display()
+        ),
+    );
+    let out = dir.join(name);
+    let o = run(&[
+        "run",
+        sweep.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--quiet",
+    ]);
+    assert!(
+        o.status.success(),
+        "run failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}

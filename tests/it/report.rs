@@ -14,37 +14,13 @@ use crate::common::*;
 /// Coarse solver settings (as in tests/it/sweep.rs): the tests exercise the report, not accuracy.
 const CHEAP: &str = "\"solver.transient_decay\" = 0.5\n\"solver.steps_per_mesh_cycle\" = 8\n\"solver.steps_per_mode_period\" = 3\n";
 
-fn paper() -> String {
-    system("paper-l-ring.toml").display().to_string()
-}
-
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
 /// Write a sweep on the paper set and run it into `dir/name`; returns the dataset folder.
 fn run_sweep(dir: &Path, name: &str, body: &str) -> PathBuf {
-    let sweep = write(
-        dir,
-        &format!("{name}.toml"),
-        &format!("name = \"{name}\"\nsystem = \"{}\"\n{body}", paper()),
-    );
-    let out = dir.join(name);
-    let o = run(&[
-        "run",
-        s(&sweep),
-        "--out",
-        s(&out),
-        "--threads",
-        "2",
-        "--quiet",
-    ]);
-    assert!(
-        o.status.success(),
-        "run failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    out
+    run_sweep_of(dir, name, &system("paper-l-ring.toml"), body)
 }
 
 fn report(data: &Path, out: &Path, extra: &[&str]) -> std::process::Output {

@@ -5,7 +5,7 @@
 //! structure axis, which gets a note and no figure.
 
 use std::collections::HashMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use arrow::array::{Array, Float64Array, Int64Array, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
@@ -18,31 +18,6 @@ const CHEAP: &str = "\"solver.transient_decay\" = 0.5\n\"solver.steps_per_mesh_c
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-/// Run a sweep of `system` with `body` into `dir/name`; returns the dataset folder.
-fn run_sweep(dir: &Path, name: &str, system: &Path, body: &str) -> PathBuf {
-    let sweep = write(
-        dir,
-        &format!("{name}.toml"),
-        &format!("name = \"{name}\"\nsystem = \"{}\"\n{body}", s(system)),
-    );
-    let out = dir.join(name);
-    let o = run(&[
-        "run",
-        s(&sweep),
-        "--out",
-        s(&out),
-        "--threads",
-        "2",
-        "--quiet",
-    ]);
-    assert!(
-        o.status.success(),
-        "run failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    out
 }
 
 /// The runs table read back with the parquet crate: per run id the float columns asked for.
@@ -142,7 +117,7 @@ fn resonance_3nd_rpm(dir: &Path, t_mm: f64) -> f64 {
 #[test]
 fn design_sweep_report_draws_resonance_speeds_and_peak_rim_fluctuation() {
     let t = tempfile::tempdir().unwrap();
-    let data = run_sweep(
+    let data = run_sweep_of(
         t.path(),
         "design",
         &system("paper-l-ring-fitted.toml"),
@@ -208,7 +183,7 @@ fn design_sweep_report_draws_resonance_speeds_and_peak_rim_fluctuation() {
 #[test]
 fn a_sweep_without_a_design_axis_gets_a_note() {
     let t = tempfile::tempdir().unwrap();
-    let data = run_sweep(
+    let data = run_sweep_of(
         t.path(),
         "speeds",
         &system("paper-l-ring.toml"),
