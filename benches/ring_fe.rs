@@ -4,6 +4,10 @@
 //! refinement, and the convergence of its frequencies below 3 kHz on meshes of 2, 1, ½ and ¼
 //! times the default element size (deviations from the finest).
 //!
+//! A second case times the shipped reconstruction of the paper's ring
+//! (`sweeps/systems/paper-l-ring-fitted.toml`) as a run pays for it: the system loaded with a
+//! fresh cache (validation, modal analysis, static supports).
+//!
 //! `cargo bench --bench ring_fe` (a few seconds) or `cargo bench --bench ring_fe -- --quick`
 //! (CI). An optional further argument filters: `analyse` or `convergence`. One thread; the
 //! median, minimum and maximum wall time per analysis and the mean CPU time per analysis
@@ -73,7 +77,31 @@ fn cpu_s() -> Option<f64> {
     Some(ticks / 100.0)
 }
 
-/// Time the default analysis; print median / min / max of the wall time and the mean CPU time.
+/// Call `f` until `budget` has passed (at least 3 times); print the median / min / max of the
+/// wall time and the mean CPU time per call under `label`.
+fn time_it(label: &str, budget: Duration, mut f: impl FnMut()) {
+    let mut per = Vec::new();
+    let cpu0 = cpu_s();
+    let start = Instant::now();
+    while start.elapsed() < budget || per.len() < 3 {
+        let t = Instant::now();
+        f();
+        per.push(t.elapsed().as_secs_f64());
+    }
+    let cpu = cpu0.zip(cpu_s()).map_or("-".to_string(), |(a, b)| {
+        format!("{:.1}", (b - a) / per.len() as f64 * 1e3)
+    });
+    per.sort_by(f64::total_cmp);
+    println!(
+        "{label:<44} {:>10.3} ms  (min {:.3}, max {:.3}; {} runs; CPU {cpu} ms per run)",
+        per[per.len() / 2] * 1e3,
+        per[0] * 1e3,
+        per[per.len() - 1] * 1e3,
+        per.len()
+    );
+}
+
+/// Time the default analysis of the L-ring above.
 fn bench_analyse(budget: Duration) {
     let opts = FeOptions::default();
     let modes = run(&opts);
@@ -84,26 +112,45 @@ fn bench_analyse(budget: Duration) {
         modes.modes.len(),
         opts.harmonic_max
     );
-    let mut per = Vec::new();
-    let cpu0 = cpu_s();
-    let start = Instant::now();
-    while start.elapsed() < budget || per.len() < 3 {
-        let t = Instant::now();
+    time_it("ring_fe analyse L-ring m 0..=10 (default)", budget, || {
         black_box(run(black_box(&opts)));
-        per.push(t.elapsed().as_secs_f64());
-    }
-    let cpu = cpu0.zip(cpu_s()).map_or("-".to_string(), |(a, b)| {
-        format!("{:.1}", (b - a) / per.len() as f64 * 1e3)
     });
-    per.sort_by(f64::total_cmp);
-    println!(
-        "{:<44} {:>10.3} ms  (min {:.3}, max {:.3}; {} runs; CPU {cpu} ms per run)",
-        "ring_fe analyse L-ring m 0..=10 (default)",
-        per[per.len() / 2] * 1e3,
-        per[0] * 1e3,
-        per[per.len() - 1] * 1e3,
-        per.len()
+}
+
+/// The shipped reconstruction of the paper's ring (`sweeps/systems/paper-l-ring-fitted.toml`,
+/// docs/RING.md §7.2) as a run pays for a new ring structure: the system file read into a
+/// `System` with a fresh cache, i.e. its validation, the FE modal analysis (harmonics 0..=10,
+/// default mesh) and the static support solution.
+fn bench_paper_ring(budget: Duration) {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/sweeps/systems/paper-l-ring-fitted.toml"
     );
+    let text = std::fs::read_to_string(path).expect("the shipped fitted system");
+    let sets = [("ring.model".to_string(), "\"modal\"".to_string())];
+    let load = || {
+        gearsweep::model::system::System::from_toml_str_with_sets(
+            "paper-l-ring-fitted.toml",
+            &text,
+            &sets,
+            &gearsweep::model::samples::embedded,
+        )
+        .expect("the shipped fitted system loads")
+    };
+    let fe = load()
+        .ring_body()
+        .fe_modes
+        .clone()
+        .expect("structure modes");
+    println!(
+        "paper ring (fitted): {} elements, {} DOF per harmonic, {} modes",
+        fe.elements,
+        fe.dof,
+        fe.modes.len()
+    );
+    time_it("system load: paper ring FE + statics", budget, || {
+        black_box(load());
+    });
 }
 
 /// Frequencies below 3 kHz on meshes of 2, 1, ½ and ¼ times the default element size, with
@@ -202,6 +249,7 @@ fn main() {
     let on = |name: &str| filter.as_deref().is_none_or(|f| name.contains(f));
     if on("analyse") {
         bench_analyse(budget);
+        bench_paper_ring(budget);
     }
     if on("convergence") && !quick {
         convergence();
