@@ -12,6 +12,10 @@ pub const PAPER_L_RING_TOML: &str = include_str!("../../sweeps/systems/paper-l-r
 /// Text of `sweeps/systems/paper-l-ring-modes.csv` (the paper's Table 2 as ring modes).
 pub const PAPER_L_RING_MODES_CSV: &str =
     include_str!("../../sweeps/systems/paper-l-ring-modes.csv");
+/// Text of `sweeps/systems/paper-l-ring-fitted.toml` (the paper's ring as a structure fitted
+/// to Table 2, docs/RING.md §7.2; it names no other file).
+pub const PAPER_L_RING_FITTED_TOML: &str =
+    include_str!("../../sweeps/systems/paper-l-ring-fitted.toml");
 /// Text of `sweeps/systems/lin-parker-1999.toml`.
 pub const LIN_PARKER_1999_TOML: &str = include_str!("../../sweeps/systems/lin-parker-1999.toml");
 

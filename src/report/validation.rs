@@ -190,8 +190,9 @@ pub fn render() -> Result<Document, ValidationError> {
     convergence(&mut t)?;
     selection(&mut t)?;
     rigid_equals_modal(&mut t)?;
+    fitted_ring(&mut t);
     t.text(
-        "## 12. The paper's Fig. 12: peaks against the predicted resonances\n\n\
+        "## 13. The paper's Fig. 12: peaks against the predicted resonances\n\n\
          Not recomputed here: it needs the 4 146-run dataset of `sweeps/paper-fig12.toml` (about \
          10 minutes on 2 cores). `gearsweep run sweeps/paper-fig12.toml --out DIR` then \
          `gearsweep report DIR` tabulates, for every curve, each predicted resonance of the \
@@ -1274,6 +1275,110 @@ fn selection(t: &mut Table) -> Result<(), ValidationError> {
     }
     t.text("\n");
     Ok(())
+}
+
+/// The tolerance of the fitted ring's RMS deviation over Table 2 (the acceptance of the
+/// reconstruction, docs/RING.md §7.2).
+const FITTED_RMS_TOLERANCE: f64 = 0.02;
+
+/// (harmonic, rank) pairs as docs/RING.md §7.1 writes them: m with a prime per rank.
+fn pattern_text(p: &[(u32, usize)]) -> String {
+    p.iter()
+        .map(|&(m, r)| format!("{m}{}", "'".repeat(r)))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// §12: the shipped reconstruction of the paper's ring (its `[ring.structure]`, the built-in
+/// FE at its default mesh) against Table 2: per mode the deviation, then the RMS and the
+/// family/doublet pattern as checks.
+fn fitted_ring(t: &mut Table) {
+    t.text(
+        "## 12. The reconstructed paper ring against Table 2
+
+\
+         `gearsweep ring-fit sweeps/systems/paper-l-ring-fitted.toml --max-iterations 0` \
+         (`model::ring_fit`, docs/RING.md §7): the built-in FE modes of the shipped ring \
+         structure (rim, axial web and radial flange held on one bolt circle; fitted by least \
+         squares on its dimensions) against the paper's Table 2, each Table 2 mode matched to \
+         the FE mode of its harmonic and rank. Checks: the RMS deviation over the 20 modes \
+         within 2 %, and the first 20 FE modes in Table 2's order of families with its doublets \
+         and singles.\n\n",
+    );
+    let sys = System::from_toml_str_with_sets(
+        "sweeps/systems/paper-l-ring-fitted.toml",
+        samples::PAPER_L_RING_FITTED_TOML,
+        &[("ring.model".to_string(), s("modal"))],
+        &samples::embedded,
+    )
+    .expect("shipped fitted system is valid");
+    let fe = sys
+        .ring_body()
+        .fe_modes
+        .clone()
+        .expect("the fitted system has structure modes");
+    let paper = &reference::published().paper;
+    let targets =
+        crate::model::ring_fit::targets(&paper.table2.modes).expect("Table 2 gives the targets");
+    let c = crate::model::ring_fit::compare(&fe, &targets);
+    t.header(&[
+        "order",
+        "mode",
+        "m",
+        "rank",
+        "paper (Hz)",
+        "FE (Hz)",
+        "deviation",
+        "FE class",
+    ]);
+    for r in &c.residuals {
+        let class = r.fe_class.map_or("–".to_string(), |k| {
+            serde_json::to_string(&k)
+                .unwrap_or_default()
+                .replace('"', "")
+        });
+        t.info(&[
+            r.target.order.to_string(),
+            r.target.mode.clone(),
+            r.target.harmonic.to_string(),
+            r.target.rank.to_string(),
+            format!("{:.2}", r.target.frequency_hz),
+            r.fe_hz.map_or("–".into(), |f| format!("{f:.2}")),
+            r.deviation
+                .map_or("–".into(), |d| format!("{:+.2} %", 100.0 * d)),
+            class,
+        ]);
+    }
+    t.text("\n");
+    t.header(&[
+        "quantity",
+        "paper",
+        "gearsweep",
+        "tolerance",
+        "source",
+        "status",
+    ]);
+    t.check(
+        &[
+            "RMS deviation over the 20 modes".into(),
+            "0".into(),
+            format!("{:.2} %", 100.0 * c.rms),
+            format!("≤ {:.0} %", 100.0 * FITTED_RMS_TOLERANCE),
+            "paper Table 2".into(),
+        ],
+        c.rms <= FITTED_RMS_TOLERANCE,
+    );
+    t.check(
+        &[
+            "order of families, doublets and singles".into(),
+            pattern_text(&c.pattern_paper),
+            pattern_text(&c.pattern_fe),
+            "equal".into(),
+            "paper Table 2".into(),
+        ],
+        c.pattern_matches(),
+    );
+    t.text("\n");
 }
 
 fn rigid_equals_modal(t: &mut Table) -> Result<(), ValidationError> {
