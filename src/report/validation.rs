@@ -1289,22 +1289,8 @@ fn pattern_text(p: &[(u32, usize)]) -> String {
         .join(" ")
 }
 
-/// §12: the shipped reconstruction of the paper's ring (its `[ring.structure]`, the built-in
-/// FE at its default mesh) against Table 2: per mode the deviation, then the RMS and the
-/// family/doublet pattern as checks.
-fn fitted_ring(t: &mut Table) {
-    t.text(
-        "## 12. The reconstructed paper ring against Table 2
-
-\
-         `gearsweep ring-fit sweeps/systems/paper-l-ring-fitted.toml --max-iterations 0` \
-         (`model::ring_fit`, docs/RING.md §7): the built-in FE modes of the shipped ring \
-         structure (rim, axial web and radial flange held on one bolt circle; fitted by least \
-         squares on its dimensions) against the paper's Table 2, each Table 2 mode matched to \
-         the FE mode of its harmonic and rank. Checks: the RMS deviation over the 20 modes \
-         within 2 %, and the first 20 FE modes in Table 2's order of families with its doublets \
-         and singles.\n\n",
-    );
+/// The shipped fitted ring's FE modes (modal ring, fresh cache) against Table 2.
+fn fitted_comparison() -> crate::model::ring_fit::Comparison {
     let sys = System::from_toml_str_with_sets(
         "sweeps/systems/paper-l-ring-fitted.toml",
         samples::PAPER_L_RING_FITTED_TOML,
@@ -1320,7 +1306,11 @@ fn fitted_ring(t: &mut Table) {
     let paper = &reference::published().paper;
     let targets =
         crate::model::ring_fit::targets(&paper.table2.modes).expect("Table 2 gives the targets");
-    let c = crate::model::ring_fit::compare(&fe, &targets);
+    crate::model::ring_fit::compare(&fe, &targets)
+}
+
+/// §12's per-mode rows.
+fn fitted_rows(t: &mut Table, c: &crate::model::ring_fit::Comparison) {
     t.header(&[
         "order",
         "mode",
@@ -1349,6 +1339,26 @@ fn fitted_ring(t: &mut Table) {
             class,
         ]);
     }
+}
+
+/// §12: the shipped reconstruction of the paper's ring (its `[ring.structure]`, the built-in
+/// FE at its default mesh) against Table 2: per mode the deviation, then the RMS and the
+/// family/doublet pattern as checks.
+fn fitted_ring(t: &mut Table) {
+    t.text(
+        "## 12. The reconstructed paper ring against Table 2
+
+\
+         `gearsweep ring-fit sweeps/systems/paper-l-ring-fitted.toml --max-iterations 0` \
+         (`model::ring_fit`, docs/RING.md §7): the built-in FE modes of the shipped ring \
+         structure (rim, axial web and radial flange held on one bolt circle; fitted by least \
+         squares on its dimensions) against the paper's Table 2, each Table 2 mode matched to \
+         the FE mode of its harmonic and rank. Checks: the RMS deviation over the 20 modes \
+         within 2 %, and the first 20 FE modes in Table 2's order of families with its doublets \
+         and singles.\n\n",
+    );
+    let c = fitted_comparison();
+    fitted_rows(t, &c);
     t.text("\n");
     t.header(&[
         "quantity",
