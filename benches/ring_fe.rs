@@ -118,9 +118,10 @@ fn bench_analyse(budget: Duration) {
 }
 
 /// The shipped reconstruction of the paper's ring (`sweeps/systems/paper-l-ring-fitted.toml`,
-/// docs/RING.md §7.2) as a run pays for a new ring structure: the system file read into a
-/// `System` with a fresh cache, i.e. its validation, the FE modal analysis (harmonics 0..=10,
-/// default mesh) and the static support solution.
+/// docs/RING.md §7.2): its modal analysis alone (harmonics 0..=10, default mesh, the file's
+/// steel), then as a run pays for a new ring structure: the system file read into a `System`
+/// with a fresh cache, i.e. its validation, the FE modal analysis and the static support
+/// solution.
 fn bench_paper_ring(budget: Duration) {
     let path = concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -137,17 +138,23 @@ fn bench_paper_ring(budget: Duration) {
         )
         .expect("the shipped fitted system loads")
     };
-    let fe = load()
-        .ring_body()
-        .fe_modes
-        .clone()
-        .expect("structure modes");
+    let sys = load();
+    let fe = sys.ring_body().fe_modes.clone().expect("structure modes");
     println!(
         "paper ring (fitted): {} elements, {} DOF per harmonic, {} modes",
         fe.elements,
         fe.dof,
         fe.modes.len()
     );
+    let st = sys.ring_body().structure.clone().expect("a ring structure");
+    let probes = [st.mesh_point, st.rim_probe].map(|p| Point {
+        r_m: p.r_m,
+        z_m: p.z_m,
+    });
+    let opts = FeOptions::default();
+    time_it("ring_fe analyse paper ring m 0..=10", budget, || {
+        black_box(analyse(&st.section, &STEEL, &opts, &probes).expect("paper ring analysis"));
+    });
     time_it("system load: paper ring FE + statics", budget, || {
         black_box(load());
     });

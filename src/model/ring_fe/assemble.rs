@@ -150,12 +150,25 @@ pub fn dof_map(mesh: &Mesh, set: Set) -> (Vec<Option<usize>>, usize) {
     (map, n)
 }
 
-/// Global K and M of harmonic `m` (with c_m) on the equations of `map` (`n` of them).
-pub fn assemble(
+/// The element [`element::Forms`] of every element of `mesh`, in its order: computed once,
+/// they serve the assembly of every harmonic.
+pub fn forms(
     mesh: &Mesh,
-    m: u32,
     d: &nalgebra::SMatrix<f64, 6, 6>,
     density_kg_m3: f64,
+) -> Vec<element::Forms> {
+    mesh.elements
+        .iter()
+        .map(|(rect, _)| element::forms(rect, d, density_kg_m3))
+        .collect()
+}
+
+/// Global K and M of harmonic `m` (with c_m) on the equations of `map` (`n` of them), from the
+/// element forms of [`forms`].
+pub fn assemble(
+    mesh: &Mesh,
+    forms: &[element::Forms],
+    m: u32,
     map: &[Option<usize>],
     n: usize,
 ) -> (Band, Band) {
@@ -173,8 +186,8 @@ pub fn assemble(
     let mut kb = Band::with_profile(first);
     let mut mb = kb.clone();
     let c = c_m(m);
-    for (rect, nodes) in &mesh.elements {
-        let (ke, me) = element::matrices(rect, m, d, density_kg_m3);
+    for ((_, nodes), f) in mesh.elements.iter().zip(forms) {
+        let (ke, me) = (f.k(m), &f.mass);
         for a in 0..element::DOF {
             let Some(i) = eq(nodes, a) else { continue };
             for b in 0..element::DOF {

@@ -105,26 +105,63 @@ fn b_matrix(n: &[[f64; 3]; NODES], r: f64, m: f64) -> SMatrix<f64, 6, DOF> {
     b
 }
 
-/// Stiffness ∫∫ Bᵀ D B r dr dz and scalar mass ∫∫ ρ N Nᵀ r dr dz of `e` for harmonic `m`
-/// (3 × 3 Gauss; without the circumferential factor c_m).
-pub fn matrices(e: &Rect, m: u32, d: &SMatrix<f64, 6, 6>, density_kg_m3: f64) -> (ElemK, ElemM) {
+/// The element's matrices for every harmonic at once. B is affine in m (B = B₀ + m B₁: m enters
+/// ε_θ, γ_rθ and γ_zθ linearly, see the module doc), so
+/// K(m) = ∫∫ Bᵀ D B r dr dz = K₀ + m K₁ + m² K₂ with K₀ = ∫ B₀ᵀ D B₀, K₁ = ∫ (B₀ᵀ D B₁ + B₁ᵀ D B₀),
+/// K₂ = ∫ B₁ᵀ D B₁; the mass does not depend on m. Computed once per element and mesh, they
+/// turn the assembly of each harmonic into sums (3 × 3 Gauss; without c_m).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Forms {
+    /// K₀ (the m⁰ part of the stiffness).
+    pub k0: ElemK,
+    /// K₁ (the m¹ part).
+    pub k1: ElemK,
+    /// K₂ (the m² part).
+    pub k2: ElemK,
+    /// Scalar mass ∫∫ ρ N Nᵀ r dr dz.
+    pub mass: ElemM,
+}
+
+impl Forms {
+    /// The stiffness of harmonic `m`: K₀ + m K₁ + m² K₂.
+    pub fn k(&self, m: u32) -> ElemK {
+        let mf = f64::from(m);
+        self.k0 + self.k1 * mf + self.k2 * (mf * mf)
+    }
+}
+
+/// The [`Forms`] of `e`.
+pub fn forms(e: &Rect, d: &SMatrix<f64, 6, 6>, density_kg_m3: f64) -> Forms {
     let det = 0.25 * (e.r1 - e.r0) * (e.z1 - e.z0);
-    let mf = f64::from(m);
-    let mut k = ElemK::zeros();
-    let mut mass = ElemM::zeros();
+    let mut f = Forms {
+        k0: ElemK::zeros(),
+        k1: ElemK::zeros(),
+        k2: ElemK::zeros(),
+        mass: ElemM::zeros(),
+    };
     for (gx, wx) in GAUSS_X.iter().zip(GAUSS_W) {
         for (gy, wy) in GAUSS_X.iter().zip(GAUSS_W) {
             let n = shape(e, *gx, *gy);
             let r = 0.5 * (e.r0 + e.r1) + 0.5 * gx * (e.r1 - e.r0);
             let w = wx * wy * det * r;
-            let b = b_matrix(&n, r, mf);
-            let db = d * b;
-            k += b.transpose() * db * w;
+            let b0 = b_matrix(&n, r, 0.0);
+            let b1 = b_matrix(&n, r, 1.0) - b0;
+            let (db0, db1) = (d * b0, d * b1);
+            f.k0 += b0.transpose() * db0 * w;
+            f.k1 += (b0.transpose() * db1 + b1.transpose() * db0) * w;
+            f.k2 += b1.transpose() * db1 * w;
             let nv = SVector::<f64, NODES>::from_fn(|i, _| n[i][0]);
-            mass += nv * nv.transpose() * (w * density_kg_m3);
+            f.mass += nv * nv.transpose() * (w * density_kg_m3);
         }
     }
-    (k, mass)
+    f
+}
+
+/// Stiffness ∫∫ Bᵀ D B r dr dz and scalar mass ∫∫ ρ N Nᵀ r dr dz of `e` for harmonic `m`
+/// (3 × 3 Gauss; without the circumferential factor c_m), from its [`Forms`].
+pub fn matrices(e: &Rect, m: u32, d: &SMatrix<f64, 6, 6>, density_kg_m3: f64) -> (ElemK, ElemM) {
+    let f = forms(e, d, density_kg_m3);
+    (f.k(m), f.mass)
 }
 
 /// Scalar mass ∫∫ ρ N Nᵀ r dr dz of `e` alone (3 × 3 Gauss; without c_m).

@@ -191,6 +191,7 @@ pub fn solve_all(
         located.push(at);
     }
     let d = element::elasticity(mat.youngs_pa, mat.poisson);
+    let forms = assemble::forms(mesh, &d, mat.density_kg_m3);
     let mut modes = Vec::new();
     let mut dof = 0;
     for m in 0..=opts.harmonic_max {
@@ -205,7 +206,7 @@ pub fn solve_all(
             if n == 0 {
                 continue;
             }
-            let (k, mm) = assemble::assemble(mesh, m, &d, mat.density_kg_m3, &map, n);
+            let (k, mm) = assemble::assemble(mesh, &forms, m, &map, n);
             let rigid = rigid_count(mesh, m);
             let (lambdas, vecs) = eigen::lowest(&k, &mm, opts.modes_per_harmonic, rigid > 0)
                 .map_err(|source| RingFeError::Eigen {

@@ -143,7 +143,8 @@ fn solve_at(
 ) -> Result<(f64, f64), RingFeError> {
     let (map, n) = assemble::dof_map(mesh, set);
     let d = element::elasticity(mat.youngs_pa, mat.poisson);
-    let (mut k, _) = assemble::assemble(mesh, m, &d, mat.density_kg_m3, &map, n);
+    let forms = assemble::forms(mesh, &d, mat.density_kg_m3);
+    let (mut k, _) = assemble::assemble(mesh, &forms, m, &map, n);
     let eigen_err = |source| RingFeError::Eigen {
         harmonic: m,
         source,
