@@ -237,4 +237,30 @@ mod tests {
             );
         }
     }
+
+    /// K₀ + m K₁ + m² K₂ is the stiffness integrated with B(m) directly (the affine split of
+    /// B is exact; 1e-12 of the norm is round-off of sums of 9 Gauss points).
+    #[test]
+    fn stiffness_forms_equal_the_direct_integral() {
+        let d = elasticity(210e9, 0.3);
+        let f = forms(&E, &d, 7850.0);
+        let det = 0.25 * (E.r1 - E.r0) * (E.z1 - E.z0);
+        for m in [0u32, 1, 4, 10] {
+            let mut k = ElemK::zeros();
+            for (gx, wx) in GAUSS_X.iter().zip(GAUSS_W) {
+                for (gy, wy) in GAUSS_X.iter().zip(GAUSS_W) {
+                    let n = shape(&E, *gx, *gy);
+                    let r = 0.5 * (E.r0 + E.r1) + 0.5 * gx * (E.r1 - E.r0);
+                    let b = b_matrix(&n, r, f64::from(m));
+                    k += b.transpose() * (d * b) * (wx * wy * det * r);
+                }
+            }
+            let diff = (f.k(m) - k).norm();
+            assert!(
+                diff <= 1e-12 * k.norm(),
+                "m = {m}: {diff:e} of {:e}",
+                k.norm()
+            );
+        }
+    }
 }
