@@ -314,6 +314,20 @@ fn family_series(row: &DesignRow, xs: &str) -> Vec<Series> {
     series
 }
 
+/// One point per design at its largest rim fluctuation's run: x the design value, y = `y(d)`
+/// from the source `y_src`.
+fn largest_points(
+    row: &DesignRow,
+    xs: &str,
+    y_src: &str,
+    y: impl Fn(&DesignPoint) -> f64,
+) -> Vec<Pt> {
+    row.designs
+        .iter()
+        .map(|d| Pt::new(&d.largest.run_id, xs, d.value, y_src, y(d)))
+        .collect()
+}
+
 /// The left panel of a row: the peak speeds (points), the speed of the largest fluctuation and
 /// the predicted speeds per family (lines, solid when excitable, dashed when not).
 fn speeds_panel(row: &DesignRow, key: &str) -> Panel {
@@ -333,19 +347,9 @@ fn speeds_panel(row: &DesignRow, key: &str) -> Panel {
             })
         })
         .collect();
-    let top_pts = row
-        .designs
-        .iter()
-        .map(|d| {
-            Pt::new(
-                &d.largest.run_id,
-                &xs,
-                d.value,
-                format!("runs:{SPEED_COL}"),
-                d.largest.sun_speed_rpm,
-            )
-        })
-        .collect();
+    let top_pts = largest_points(row, &xs, &format!("runs:{SPEED_COL}"), |d| {
+        d.largest.sun_speed_rpm
+    });
     let mut series = vec![
         Series::new(
             "simulated peaks of the rim fluctuation",
@@ -379,19 +383,9 @@ fn speeds_panel(row: &DesignRow, key: &str) -> Panel {
 /// The right panel of a row: the largest rim fluctuation (mm) against the design.
 fn fluct_panel(row: &DesignRow, key: &str) -> Panel {
     let xs = axis_src(key);
-    let pts = row
-        .designs
-        .iter()
-        .map(|d| {
-            Pt::new(
-                &d.largest.run_id,
-                &xs,
-                d.value,
-                format!("runs:{RIM_COL}*1000"),
-                d.largest.rim_fluct_m * 1000.0,
-            )
-        })
-        .collect();
+    let pts = largest_points(row, &xs, &format!("runs:{RIM_COL}*1000"), |d| {
+        d.largest.rim_fluct_m * 1000.0
+    });
     Panel {
         title: format!("{}: peak rim fluctuation", row.title),
         x_label: format!("design: {key}"),
