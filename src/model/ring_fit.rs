@@ -384,12 +384,7 @@ pub fn fit(
     table2: &[Table2Mode],
     opts: &FitOptions,
 ) -> Result<FitReport, FitError> {
-    let material = Material::from_raw(map, raw.material.as_ref())?;
-    let gears = raw
-        .gears
-        .as_ref()
-        .map(|g| GearSet::from_raw(map, g, raw.mesh.as_ref()))
-        .transpose()?;
+    let (material, gears) = crate::model::system::material_and_gears(raw, map)?;
     let base = raw
         .ring
         .as_ref()

@@ -392,6 +392,20 @@ impl System {
     }
 }
 
+/// The material and the gear set of `raw` (no gear set without `[gears]`), validated.
+pub(crate) fn material_and_gears(
+    raw: &RawSystem,
+    map: &SourceMap,
+) -> Result<(Material, Option<GearSet>), SpecError> {
+    let material = Material::from_raw(map, raw.material.as_ref())?;
+    let gears = raw
+        .gears
+        .as_ref()
+        .map(|g| GearSet::from_raw(map, g, raw.mesh.as_ref()))
+        .transpose()?;
+    Ok((material, gears))
+}
+
 /// The content key of the modal analysis of the ring structure that `raw` couples into its
 /// runs (`ring.source = "structure"`, `ring.model = "modal"`; the key of
 /// [`RingFeCache::modes`]), `None` when it couples none. Validates only what the key needs
@@ -407,12 +421,7 @@ pub fn ring_analysis_key(
     {
         return Ok(None);
     }
-    let material = Material::from_raw(map, raw.material.as_ref())?;
-    let gears = raw
-        .gears
-        .as_ref()
-        .map(|g| GearSet::from_raw(map, g, raw.mesh.as_ref()))
-        .transpose()?;
+    let (material, gears) = material_and_gears(raw, map)?;
     let body = RingBody::from_raw(map, raw.ring.as_ref(), gears.as_ref())?;
     let Some(st) = &body.structure else {
         return Ok(None);

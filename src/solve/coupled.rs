@@ -72,15 +72,7 @@ pub fn analyse(d: &Dynamics) -> Result<Vec<CoupledMode>, ModalError> {
             }
             orders.retain(|o| o.1 >= 0.01 * ring_share.max(f64::MIN_POSITIVE));
             orders.sort_by(|a, b| b.1.total_cmp(&a.1));
-            let class = if ring_share > 0.5 {
-                ModeClass::Mixed
-            } else {
-                modal::classify(&EnergyShares {
-                    central_translation: rigid.central_translation,
-                    central_rotation: rigid.central_rotation,
-                    planets: rigid.planets,
-                })
-            };
+            let class = coupled_class(ring_share, &rigid);
             CoupledMode {
                 frequency_hz: l.max(0.0).sqrt() / (2.0 * PI),
                 class,
@@ -313,15 +305,7 @@ pub fn carrier_modes(
                 Some(r) => ring_content(r, &twins, &u[r.first..], freq, f_c, total),
                 None => (Vec::new(), Vec::new()),
             };
-            let class = if ring_share > 0.5 {
-                ModeClass::Mixed
-            } else {
-                modal::classify(&EnergyShares {
-                    central_translation: rigid.central_translation,
-                    central_rotation: rigid.central_rotation,
-                    planets: rigid.planets,
-                })
-            };
+            let class = coupled_class(ring_share, &rigid);
             CarrierMode {
                 frequency_hz: freq,
                 growth_per_s: re,
@@ -393,6 +377,16 @@ fn ring_content(
     lines.retain(|l| l.share >= 0.01);
     lines.sort_by(|a, b| b.share.total_cmp(&a.share));
     (orders, lines)
+}
+
+/// Class of a coupled mode: `Mixed` when the ring holds more than half its energy, else the
+/// Lin & Parker class of its rigid-body part.
+fn coupled_class(ring_share: f64, rigid: &EnergyShares) -> ModeClass {
+    if ring_share > 0.5 {
+        ModeClass::Mixed
+    } else {
+        modal::classify(rigid)
+    }
 }
 
 #[cfg(test)]
