@@ -598,6 +598,12 @@ fn check_branch_curves(rep: &Path, d: &Data) {
                 .map(|((id, _), _)| id.as_str())
                 .collect();
             want.sort_unstable();
+            // The sweep of the test gives 17 quasi-periodic and 2 chaotic runs (cheap settings,
+            // 4200–5000 rpm), so neither comparison is between two empty lists.
+            assert!(
+                !want.is_empty(),
+                "{f}: no {kind} run to ring: the check would be empty"
+            );
             assert_eq!(ringed, want, "{f}: {kind} runs");
         }
     }
