@@ -11,13 +11,13 @@ use std::f64::consts::PI;
 use realfft::RealFftPlanner;
 
 use crate::model::geometry;
-use crate::model::lumped::{self, LumpedModel, MeshKind};
+use crate::model::lumped::{LumpedModel, MeshKind};
 use crate::model::ring::RingModeType;
 use crate::model::system::System;
 use crate::post::record::{RunOutput, Value};
 use crate::post::run::RunError;
 use crate::post::spectrum::amplitude_spectrum;
-use crate::solve::dynamics::{self, solve_dense};
+use crate::solve::dynamics;
 use crate::solve::modal::{self, ModeClass};
 use crate::solve::run::{Caches, Solved, equations, solve};
 
@@ -100,67 +100,26 @@ pub struct HarmonicCheck {
 }
 
 /// Linear time-invariant check: `sys` must have constant mesh stiffness (e.g.
-/// `mesh.time_varying = "iso"`) and a harmonic transmission error of amplitude `amp_um` at
-/// f_mesh on the sun meshes only (`errors.sun_mesh.amplitude_um = [amp_um]`). The steady
-/// response is then the solution of (K − ω²M + iωC) X = F at ω = 2π f_mesh, with the mean-stiffness
-/// K and C of every mesh and F = −Σ_j (k_j + iω c_j) E_j g_j, E_j = A e^{−i 2π γ_j} (γ_j the
-/// mesh lag), solved in the real 2n form [[K − ω²M, −ωC], [ωC, K − ω²M]].
-pub fn harmonic_response(
-    sys: &System,
-    amp_um: f64,
-    caches: &Caches,
-) -> Result<HarmonicCheck, RunError> {
+/// `mesh.time_varying = "iso"`) and a harmonic transmission error at f_mesh on the sun meshes
+/// only (`errors.sun_mesh.amplitude_um = [A]`). The steady response is then the
+/// frequency-domain solution (K − ω²M + iωC) X = F at ω = 2π f_mesh of the resonance map's own
+/// excitation ([`crate::solve::modal_forces::mesh_response`]: F = −Σ_j (k_j + iω c_j) E_j g_j,
+/// E_j = A e^{−i 2π γ_j}), and the first sun mesh's force amplitude is |k + iωc| |δ_0| with δ_0
+/// its complex deflection; the time integration must give the same spectral line.
+pub fn harmonic_response(sys: &System, caches: &Caches) -> Result<HarmonicCheck, RunError> {
     let Solved {
         response: r,
         dynamics: d,
         ..
     } = solve(sys, caches)?;
-    let n = d.n();
-    let w = 2.0 * PI * d.f_mesh();
-    let mut k = d.k_lin().to_vec();
-    let mut c = d.c_lin().to_vec();
-    for m in d.meshes() {
-        let km = d.cycles()[m.cycle].mean();
-        lumped::add_rank_one(&mut k, n, km, &m.g);
-        lumped::add_rank_one(&mut c, n, m.c, &m.g);
-    }
-    let (mut fr, mut fi) = (vec![0.0; n], vec![0.0; n]);
-    let mut e = Vec::with_capacity(d.meshes().len());
-    for m in d.meshes() {
-        let km = d.cycles()[m.cycle].mean();
-        let (er, ei) = if m.kind == MeshKind::SunPlanet {
-            let ph = -2.0 * PI * m.lag;
-            (amp_um * 1e-6 * ph.cos(), amp_um * 1e-6 * ph.sin())
-        } else {
-            (0.0, 0.0)
-        };
-        e.push((er, ei));
-        let (pr, pi) = (km * er - w * m.c * ei, km * ei + w * m.c * er);
-        for &(i, g) in &m.g {
-            fr[i] -= pr * g;
-            fi[i] -= pi * g;
-        }
-    }
-    let mut a = vec![0.0; 4 * n * n];
-    for i in 0..n {
-        for j in 0..n {
-            let kd = k[i * n + j] - if i == j { w * w * d.mass()[i] } else { 0.0 };
-            a[i * 2 * n + j] = kd;
-            a[(i + n) * 2 * n + j + n] = kd;
-            a[i * 2 * n + j + n] = -w * c[i * n + j];
-            a[(i + n) * 2 * n + j] = w * c[i * n + j];
-        }
-    }
-    let b: Vec<f64> = fr.iter().chain(&fi).copied().collect();
-    let x = solve_dense(&a, &b, 2 * n)?;
+    let modes = crate::solve::mean_modes::MeanModes::of(&d).map_err(RunError::from)?;
+    let lin = crate::solve::modal_forces::mesh_response(&d, &modes, d.f_mesh(), 1)
+        .map_err(RunError::from)?;
+    let (dr, di) = lin.amplitude_m[0][0];
     let m0 = &d.meshes()[0];
     let km = d.cycles()[m0.cycle].mean();
-    let (mut dr, mut di) = e[0];
-    for &(i, g) in &m0.g {
-        dr += g * x[i];
-        di += g * x[i + n];
-    }
-    let want = (dr * dr + di * di).sqrt() * (km * km + (w * m0.c).powi(2)).sqrt();
+    let w = 2.0 * PI * d.f_mesh();
+    let want = dr.hypot(di) * km.hypot(w * m0.c);
     let f = r.column(&r.force, 0);
     let mut planner = RealFftPlanner::new();
     let (freq, spec) = amplitude_spectrum(&mut planner, &f, r.dt, 1.5 * d.f_mesh());

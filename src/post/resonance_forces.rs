@@ -24,7 +24,7 @@ use crate::solve::dynamics::SolveError;
 use crate::solve::inputs::Caches;
 use crate::solve::mean_modes::MeanModes;
 use crate::solve::modal::ModeClass;
-use crate::solve::modal_forces::modal_forces;
+use crate::solve::modal_forces::{mesh_response, modal_forces};
 
 /// A resonance whose predicted response is at least this share of the map's largest is
 /// significant; the rest are listed as negligible.
@@ -60,6 +60,18 @@ pub struct ForcedRow {
     pub response_share: f64,
     /// Whether `response_share` ≥ [`SIGNIFICANT_SHARE`].
     pub significant: bool,
+    /// The linear response's largest swing below a mesh's static deflection, as a share of
+    /// it, at the predicted speed `carrier_speed_rpm` (all modes and harmonics together,
+    /// `solve::modal_forces::MeshResponse::opening`) (1): ≥ 1 predicts contact loss, a peak
+    /// in the nonlinear regime.
+    pub opening: f64,
+}
+
+impl ForcedRow {
+    /// Whether the linear response at the predicted speed opens a mesh (`opening` ≥ 1).
+    pub fn contact_loss_predicted(&self) -> bool {
+        self.opening >= 1.0
+    }
 }
 
 /// The modal-force resonance map of one system.
@@ -104,9 +116,17 @@ impl ForcedMap {
             .map(|f| {
                 let c = &coupled[f.mode];
                 let rpm = f.frequency_hz / (f64::from(f.harmonic) * per_rpm);
+                let predicted = carrier.speed_rpm(f.mode, f.harmonic, rpm);
+                let at = if predicted.is_finite() {
+                    predicted
+                } else {
+                    rpm
+                };
+                let opening = mesh_response(&d, &modes, per_rpm * at, harmonics)
+                    .map_or(f64::NAN, |r| r.opening());
                 ForcedRow {
                     sun_speed_rpm: rpm,
-                    carrier_speed_rpm: carrier.speed_rpm(f.mode, f.harmonic, rpm),
+                    carrier_speed_rpm: predicted,
                     harmonic: f.harmonic,
                     mode: f.mode + 1,
                     multiplicity: f.multiplicity,
@@ -122,6 +142,7 @@ impl ForcedMap {
                     response_m: f.response_m,
                     response_share: share(f.response_m, rmax),
                     significant: share(f.response_m, rmax) >= SIGNIFICANT_SHARE,
+                    opening,
                 }
             })
             .collect();
@@ -217,13 +238,24 @@ impl fmt::Display for ForcedMap {
             f,
             "{}: {} planets ({phasing}), {} ring, {} DOF, convention modal-force (l·f_mesh = f_mode, \
              modes at mean mesh stiffness, {} rpm), harmonics 1..={}; response = largest dynamic \
-             mesh deflection at resonance",
+             mesh deflection at resonance; open = the linear response's swing below the static mesh \
+             deflection at that speed, as a share of it (≥ 1: contact loss predicted)",
             self.system, self.planets, self.ring, self.dof, self.modes_at_rpm, self.harmonics
         )?;
         writeln!(
             f,
-            "{:>10}  {:>2}  {:>4}  {:>10}  {:<14}  {:>6}  {:>7}  {:>10}  {:>7}  {:<4}  ring orders",
-            "sun rpm", "l", "mode", "f (Hz)", "class", "ring", "force", "resp (m)", "resp", "sig"
+            "{:>10}  {:>2}  {:>4}  {:>10}  {:<14}  {:>6}  {:>7}  {:>10}  {:>7}  {:<4}  {:>6}  ring orders",
+            "sun rpm",
+            "l",
+            "mode",
+            "f (Hz)",
+            "class",
+            "ring",
+            "force",
+            "resp (m)",
+            "resp",
+            "sig",
+            "open"
         )?;
         for r in &self.resonances {
             let orders: Vec<String> = r
@@ -238,7 +270,7 @@ impl fmt::Display for ForcedMap {
             };
             writeln!(
                 f,
-                "{:>10.2}  {:>2}  {:>4}  {:>10.2}  {:<14}  {:>5.1}%  {:>6.2}%  {:>10.3e}  {:>6.2}%  {:<4}  {}",
+                "{:>10.2}  {:>2}  {:>4}  {:>10.2}  {:<14}  {:>5.1}%  {:>6.2}%  {:>10.3e}  {:>6.2}%  {:<4}  {:>6.2}  {}",
                 r.sun_speed_rpm,
                 r.harmonic,
                 label,
@@ -249,6 +281,7 @@ impl fmt::Display for ForcedMap {
                 r.response_m,
                 100.0 * r.response_share,
                 if r.significant { "yes" } else { "no" },
+                r.opening,
                 orders.join(", ")
             )?;
         }

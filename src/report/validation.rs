@@ -618,7 +618,11 @@ fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
          share of the steady window in which a sun or ring mesh is out of contact, over the runs \
          of the prediction's window (`contact_loss_sun`, `contact_loss_ring`); where it is not \
          zero the run is in the nonlinear regime, whose peaks bend away from the linear map's \
-         speed (docs/SOLVER.md, continuation). Runs: {runs} in all.\n\n",
+         speed (docs/SOLVER.md, continuation). Predicted opening: the map's own forecast of \
+         that regime, the linear steady response of all modes and both harmonics at the \
+         predicted speed, its largest swing below a mesh's static deflection as a share of it \
+         (`solve::modal_forces::MeshResponse::opening`; ≥ 1 predicts contact loss). Runs: \
+         {runs} in all.\n\n",
         span = 100.0 * VERIFY_SPAN,
         step = 100.0 * VERIFY_STEP,
         runs = runs.iter().map(|v| v.runs).sum::<usize>(),
@@ -640,6 +644,7 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
         "simulated peak (rpm)",
         "curve",
         "difference",
+        "predicted opening",
         "contact loss",
         "source",
         "status",
@@ -665,6 +670,7 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
                     curve.to_string(),
                     p.difference
                         .map_or("–".into(), |d| format!("{:+.2} %", 100.0 * d)),
+                    format!("{:.2}", r.opening),
                     format!("{:.1} %", 100.0 * p.contact_loss_max),
                     "simulation".into(),
                 ],
@@ -730,12 +736,32 @@ fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
         let nonlinear = missed.clone().filter(|p| p.contact_loss_max > 0.0).count();
         (nonlinear, missed.count())
     });
+    let (opened, forecast) = count(&|v| {
+        let open = v
+            .predictions
+            .iter()
+            .filter(|p| p.prediction.contact_loss_predicted());
+        let lost = open.clone().filter(|p| p.contact_loss_max > 0.0).count();
+        (lost, open.count())
+    });
+    let (unforecast, lost) = count(&|v| {
+        let lost = v.predictions.iter().filter(|p| p.contact_loss_max > 0.0);
+        let closed = lost
+            .clone()
+            .filter(|p| !p.prediction.contact_loss_predicted())
+            .count();
+        (closed, lost.count())
+    });
     t.text(&format!(
         "\nFound: {found} of {predicted} predictions; matched: {matched} of {peaks} simulated \
          peaks. Of the {missed} missed predictions, {missed_nonlinear} have contact loss in \
          their window. The target is every row. These rows measure this code's prediction \
          against its own simulation (no published value), so they are not counted among the \
-         checks.\n\n"
+         checks.\n\n\
+         Contact loss forecast: of the {forecast} predictions whose opening is ≥ 1, {opened} \
+         lose contact in the simulation; of the {lost} that lose contact, {unforecast} have an \
+         opening below 1 (the linear response leaves out the stiffness fluctuation acting on the \
+         dynamic response and the softening itself, so it under-reads the swing).\n\n"
     ));
 }
 
@@ -1090,11 +1116,9 @@ fn linear(t: &mut Table) -> Result<(), ValidationError> {
                 ("errors.sun_mesh.amplitude_um", format!("[{amp_um}]")),
                 ("solver.transient_decay", "1e-6".into()),
             ]);
-            checks::harmonic_response(&sys, amp_um, &Caches::new()).map_err(|e| {
-                ValidationError::Run {
-                    what: format!("linear check at {f_mesh} Hz"),
-                    source: e,
-                }
+            checks::harmonic_response(&sys, &Caches::new()).map_err(|e| ValidationError::Run {
+                what: format!("linear check at {f_mesh} Hz"),
+                source: e,
             })
         })
         .collect::<Result<_, _>>()?;

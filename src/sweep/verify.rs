@@ -574,8 +574,17 @@ impl fmt::Display for Verification {
         )?;
         writeln!(
             f,
-            "{:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  {:>7}  found",
-            "pred rpm", "l", "mode", "class", "resp", "peak rpm", "curve", "diff", "contact"
+            "{:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  {:>5}  {:>7}  found",
+            "pred rpm",
+            "l",
+            "mode",
+            "class",
+            "resp",
+            "peak rpm",
+            "curve",
+            "diff",
+            "open",
+            "contact"
         )?;
         for p in &self.predictions {
             let r = &p.prediction;
@@ -587,7 +596,7 @@ impl fmt::Display for Verification {
                 .map_or("–".into(), |d| format!("{:+.2}%", 100.0 * d));
             writeln!(
                 f,
-                "{:>10.2}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {:>6.1}%  {}",
+                "{:>10.2}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {:>5.2}  {:>6.1}%  {}",
                 predicted_rpm(r),
                 r.harmonic,
                 r.mode,
@@ -596,6 +605,7 @@ impl fmt::Display for Verification {
                 peak,
                 curve,
                 diff,
+                r.opening,
                 100.0 * p.contact_loss_max,
                 if p.found { "yes" } else { "NO" }
             )?;

@@ -103,7 +103,7 @@ fn harmonic_response_matches_frequency_domain() {
             ("errors.sun_mesh.amplitude_um", &format!("[{amp_um}]")),
             ("solver.transient_decay", "1e-6"),
         ]);
-        let c = checks::harmonic_response(&sys, amp_um, &Caches::new()).unwrap();
+        let c = checks::harmonic_response(&sys, &Caches::new()).unwrap();
         let (got, want) = (c.time_domain, c.frequency_domain);
         assert!(
             rel(got, want) < 5e-3,
