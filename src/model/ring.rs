@@ -474,8 +474,10 @@ pub struct RingBody {
     pub support: Option<SupportStiffness>,
     /// The default supports of the modal ring's body when the structure's modes are coupled:
     /// [`Self::support`] with the quasi-static radial compliance of the coupled m = 1 modes
-    /// taken out ([`ring_fe::statics::modal_radial_compliance`]), so the structure's m = 1
-    /// static compliance at the mesh is counted once (docs/RING.md, "The rigid limit").
+    /// ([`ring_fe::statics::modal_radial_compliance`]) and the torsional compliance of the
+    /// coupled m = 0 torsion modes ([`ring_fe::statics::modal_torsional_compliance`]) taken
+    /// out, so the structure's m = 1 and m = 0 torsional static compliances at the mesh are
+    /// each counted once (docs/RING.md, "The rigid limit").
     pub modal_support: Option<SupportStiffness>,
 }
 
@@ -553,24 +555,61 @@ impl RingBody {
                 .modes(&st.section, &elastic, &opts, &probes)
                 .map_err(err)?;
             let top = settings.max_frequency_hz.unwrap_or(f64::INFINITY);
-            let coupled = fe.modes.iter().filter(|f| f.freq_hz <= top);
-            let c = ring_fe::statics::modal_radial_compliance(coupled);
-            let held = support.less_radial_compliance(c).ok_or_else(|| {
-                map.error(
-                    "ring.structure",
-                    format!(
-                        "the coupled m = 1 modes' quasi-static radial compliance at the mesh \
-                         circle ({c:.4e} m/N) is not below the structure's static compliance \
-                         ({:.4e} m/N)",
-                        1.0 / support.radial_n_per_m
-                    ),
-                )
-            })?;
+            let coupled: Vec<&ring_fe::FeMode> =
+                fe.modes.iter().filter(|f| f.freq_hz <= top).collect();
+            let held = modal_support(map, st, &elastic, &surface, &support, &coupled)?;
             self.modal_support = Some(held);
             self.fe_modes = Some(fe);
         }
         Ok(self)
     }
+}
+
+/// The static support `support` of the structure `st` less the compliances the `coupled` FE
+/// modes hold: the m = 1 modes' radial one, the m = 0 torsion modes' torsional one on the same
+/// surface as the static solution ([`RingBody::modal_support`]). Modes that hold as much as the
+/// static solution or more are an error at `ring.structure`.
+fn modal_support(
+    map: &SourceMap,
+    st: &RingStructure,
+    elastic: &ring_fe::Elastic,
+    surface: &ring_fe::statics::Surface,
+    support: &SupportStiffness,
+    coupled: &[&ring_fe::FeMode],
+) -> Result<SupportStiffness, SpecError> {
+    let err = |e: ring_fe::RingFeError| map.error("ring.structure", e.to_string());
+    let c = ring_fe::statics::modal_radial_compliance(coupled.iter().copied());
+    let held = support.less_radial_compliance(c).ok_or_else(|| {
+        map.error(
+            "ring.structure",
+            format!(
+                "the coupled m = 1 modes' quasi-static radial compliance at the mesh \
+                 circle ({c:.4e} m/N) is not below the structure's static compliance \
+                 ({:.4e} m/N)",
+                1.0 / support.radial_n_per_m
+            ),
+        )
+    })?;
+    let opts = ring_fe::FeOptions::default();
+    let ct = ring_fe::statics::modal_torsional_compliance(
+        &st.section,
+        elastic,
+        &opts,
+        surface,
+        coupled.iter().copied(),
+    )
+    .map_err(err)?;
+    held.less_torsional_compliance(ct).ok_or_else(|| {
+        map.error(
+            "ring.structure",
+            format!(
+                "the coupled m = 0 torsion modes' quasi-static torsional compliance at the \
+                 mesh surface ({ct:.4e} rad/(N·m)) is not below the structure's static \
+                 compliance ({:.4e} rad/(N·m))",
+                1.0 / support.torsional_n_m_per_rad
+            ),
+        )
+    })
 }
 
 /// The FE material of `material` and the probes of `st` (mesh point, rim probe).

@@ -442,8 +442,10 @@ pub fn ring_analysis_key(
 /// stiffness of the m = 0 solution on the lumped ring's u = r θ, both times
 /// `ring.stiffness_scale` (which stands for the ring body's E: it scales the modal stiffnesses
 /// the same way; docs/RING.md, "The rigid limit"). When the structure's modes are coupled the
-/// radial support is the static one less the coupled m = 1 modes' quasi-static compliance
-/// (`RingBody::modal_support`), so that compliance is counted once. Keys set in `[supports]`
+/// radial support is the static one less the coupled m = 1 modes' quasi-static compliance and
+/// the torsional support the static one less the coupled m = 0 torsion modes' compliance
+/// (`RingBody::modal_support`: 1/k_θ,modal = 1/k_θ − Σ V̄_k²/(ω_k² R²) in rad/(N·m), then
+/// k_θ,modal / r² on u = r θ), so each compliance is counted once. Keys set in `[supports]`
 /// are kept.
 fn structure_supports(raw: &RawSystem, body: &RingBody, scale: f64, lumped: &mut LumpedParams) {
     let Some(k) = body.modal_support.as_ref().or(body.support.as_ref()) else {

@@ -2,10 +2,12 @@
 //! path): the cached and grid time terms against the direct evaluation, the ring-gradient
 //! recurrence against sin_cos.
 
+use crate::model::lumped::{Dofs, LumpedModel, MeshKind};
 use crate::model::samples;
 use crate::solve::assemble::assemble;
 use crate::solve::dynamics::Dynamics;
 use crate::solve::dynamics::mesh::MeshState;
+use crate::solve::dynamics::ring_coupling::RingCoupling;
 
 /// A flexible ring with every time-only term switched on (the last entry, backlash, is not
 /// a time term).
@@ -129,10 +131,22 @@ fn time_grid_equals_the_direct_time_terms() {
 
 /// The recurrence for cos mθ, sin mθ reproduces the direct gradient of every mode at
 /// every planet to 1e-12 of the mode's amplitude over a few carrier revolutions (the direct
-/// form itself rounds m θ to about m θ ε).
+/// form itself rounds m θ to about m θ ε). The paper set's m = 0 modes are given a twist
+/// T ≠ 0 beside their breathing R, so both paths' m = 0 form G = −sin α_r R + cos α_r T,
+/// dG/dt = 0 is exercised (it is checked against that value to 1e-15 of the amplitude).
 #[test]
 fn ring_gradient_recurrence_matches_sin_cos() {
-    let d = paper(&[("ring.model", "\"modal\"")]);
+    let mut d = paper(&[("ring.model", "\"modal\"")]);
+    let r = d.ring.as_mut().unwrap();
+    let mut twisted = 0;
+    for (k, md) in r.modes.iter_mut().enumerate() {
+        if md.order == 0 {
+            md.tangential = 0.3 + 0.25 * k as f64;
+            twisted += 1;
+        }
+    }
+    assert!(twisted >= 3, "{twisted} m = 0 modes");
+    r.coef = RingCoupling::coefficients(&r.modes, r.sin_ar, r.cos_ar, r.omega_c);
     let r = d.ring.as_ref().unwrap();
     let nm = r.modes.len();
     let (mut g, mut dg, mut cs) = (
@@ -155,7 +169,73 @@ fn ring_gradient_recurrence_matches_sin_cos() {
                 );
                 let damp = amp * f64::from(md.order) * r.omega_c;
                 assert!((dg0 - dg[k]).abs() <= 1e-12 * damp.max(amp));
+                if md.order == 0 {
+                    let want = -r.sin_ar * md.radial + r.cos_ar * md.tangential;
+                    assert!((g0 - want).abs() <= 1e-15 * amp, "{g0} vs {want}");
+                    assert!((g[k] - want).abs() <= 1e-15 * amp, "{} vs {want}", g[k]);
+                    assert_eq!((dg0, dg[k]), (0.0, 0.0));
+                }
             }
+        }
+    }
+}
+
+/// The m = 0 gradient against the lumped ring's rotation (docs/RING.md §7.3): a rigid rotation
+/// θ of the ring is u_r = r_b θ on the lumped coordinate (Lin & Parker's δ_rn has +1 on u_r)
+/// and moves the rim at the pitch radius r tangentially by v = r θ = u_r / cos α_r. A twist
+/// mode of that tangential amplitude (R = 0, T = 1/cos α_r per unit modal coordinate) at unit
+/// modal coordinate must change every ring mesh's δ_rn as u_r = 1 m does: the same sign and
+/// value, in the direct and in the hot path (1e-12 relative: one rounding of cos α_r).
+#[test]
+fn a_twist_mode_enters_the_ring_meshes_as_the_lumped_ring_rotation() {
+    let sys = samples::paper_l_ring_with(&[("ring.model", "\"modal\"")]);
+    let lumped = LumpedModel::new(&sys);
+    let u = Dofs::RING + 2;
+    for mesh in lumped
+        .meshes
+        .iter()
+        .filter(|m| m.kind == MeshKind::RingPlanet)
+    {
+        assert!(mesh.g.contains(&(u, 1.0)), "{:?}", mesh.g);
+    }
+    let mut d = paper(&[("ring.model", "\"modal\"")]);
+    let r = d.ring.as_mut().unwrap();
+    let k = r.modes.iter().position(|m| m.order == 0).unwrap();
+    r.modes[k].radial = 0.0;
+    r.modes[k].tangential = 1.0 / r.cos_ar;
+    r.coef = RingCoupling::coefficients(&r.modes, r.sin_ar, r.cos_ar, r.omega_c);
+    let q_mode = d.ring.as_ref().unwrap().first + k;
+    let n = d.n;
+    let t = 0.0123;
+    let deltas = |q: &[f64], hot: bool| -> Vec<f64> {
+        let (mut a, mut s) = (vec![0.0; n], vec![MeshState::default(); d.meshes.len()]);
+        let v = vec![0.0; n];
+        if hot {
+            let mut tt = d.time_terms();
+            d.eval_time(t, &mut tt);
+            d.accel_with(&tt, q, &v, &mut a, &mut s);
+        } else {
+            d.accel(t, q, &v, &mut a, &mut s);
+        }
+        s.iter().map(|m| m.delta).collect()
+    };
+    let zero = vec![0.0; n];
+    let unit = |i: usize| -> Vec<f64> { (0..n).map(|j| f64::from(u8::from(j == i))).collect() };
+    for hot in [false, true] {
+        let base = deltas(&zero, hot);
+        let rot = deltas(&unit(u), hot);
+        let twist = deltas(&unit(q_mode), hot);
+        let ring_meshes = lumped.meshes.iter().enumerate();
+        for (j, _) in ring_meshes.filter(|(_, m)| m.kind == MeshKind::RingPlanet) {
+            let (by_u, by_twist) = (rot[j] - base[j], twist[j] - base[j]);
+            assert!(
+                (by_u - 1.0).abs() < 1e-12,
+                "mesh {j}: u_r = 1 m gives {by_u}"
+            );
+            assert!(
+                (by_twist - by_u).abs() < 1e-12,
+                "mesh {j}: {by_twist} vs {by_u}"
+            );
         }
     }
 }

@@ -1,13 +1,15 @@
 //! The paper's ring reconstructed: the shipped fitted structure against Table 2, the
 //! `ring-fit` command on real files, and the ring structure's rigid limit.
 
+use gearsweep::model::lumped::Dofs;
 use gearsweep::model::reference::published;
 use gearsweep::model::ring::{Orientation, fe_inputs};
-use gearsweep::model::ring_fe::{FeOptions, RingFeCache};
+use gearsweep::model::ring_fe::{FeOptions, RingFeCache, statics};
 use gearsweep::model::ring_fit::{compare, targets};
 use gearsweep::model::system::System;
 use gearsweep::post::record::OutputOptions;
 use gearsweep::post::run::simulate;
+use gearsweep::solve::dynamics::Dynamics;
 use gearsweep::solve::run::Caches;
 
 use crate::common::*;
@@ -199,4 +201,116 @@ fn stiff_structure_ring_is_the_rigid_ring_on_its_static_supports() {
     for m in METRICS {
         assert!(rel(none.f64(m), a100.f64(m)) < 1e-3, "{m}");
     }
+}
+
+/// The equations of motion of `s` (the run's inputs, assembled).
+fn equations(s: &System) -> Dynamics {
+    let caches = gearsweep::solve::inputs::Caches::new();
+    let (sun, ring) = gearsweep::solve::inputs::cycle_tables(s, &caches).unwrap();
+    let modes = gearsweep::solve::inputs::ring_modes(s);
+    gearsweep::solve::assemble::assemble(s, sun, ring, modes.as_deref()).unwrap()
+}
+
+/// The m = 0 torsional split (docs/RING.md §7.3). The modal ring's body rests on the static
+/// torsional stiffness less the coupled torsion modes' compliance, taken from the FE with the
+/// static solution's surface averages: support plus modes is the static compliance to 1e-9.
+/// Under the rated torque the torsion modes now carry their share of the static twist the
+/// ring meshes see (the body's u_r plus Σ G_k q_k at the static equilibrium; the code that
+/// coupled no m = 0 twist had them carry none), and that twist is the one the parameters give:
+/// (1/k_u,modal + Σ G_k²/(M_k ω_k²)) k_u,rigid times the rigid ring's, to 1e-3 (the static
+/// equilibrium's other couplings: the N = 3 meshes' net force on the translations). That
+/// ratio is not 1: a mode enters the meshes with its tangential amplitude at the mesh point
+/// (mid-width of the inner surface R) and lever cos α_r, the support with the surface
+/// average and the lumped base radius r_b, so the modes' part is (R cos α_r / r_b)²
+/// (V_probe / V̄)² of what the support gave up; both factors are printed and their product
+/// bounded by 1.1 (measured 1.067).
+#[test]
+fn fitted_ring_twist_at_the_meshes_is_split_between_support_and_torsion_modes() {
+    let modal = ("ring.model", "\"modal\"");
+    let flex = fitted(&[modal]);
+    let body = flex.ring_body();
+    let (k, held) = (body.support.unwrap(), body.modal_support.unwrap());
+    let st = body.structure.as_ref().unwrap();
+    let (elastic, _) = fe_inputs(st, flex.material());
+    let surface = statics::Surface {
+        r_m: st.mesh_point.r_m,
+        z_min_m: 0.0,
+        z_max_m: st.rim_width_m,
+    };
+    let fe = body.fe_modes.as_ref().unwrap();
+    let coupled: Vec<_> = fe.modes.iter().filter(|f| f.freq_hz <= 3000.0).collect();
+    let opts = FeOptions::default();
+    let fe_c = |modes: &[&gearsweep::model::ring_fe::FeMode]| {
+        statics::modal_torsional_compliance(
+            &st.section,
+            &elastic,
+            &opts,
+            &surface,
+            modes.iter().copied(),
+        )
+        .unwrap()
+    };
+    let c = fe_c(&coupled);
+    let c_static = 1.0 / k.torsional_n_m_per_rad;
+    let total = 1.0 / held.torsional_n_m_per_rad + c;
+    assert!(rel(total, c_static) < 1e-9, "{total} vs {c_static}");
+    let share = c / c_static;
+    let r_b = flex.lumped().ring.radius;
+    assert!(rel(flex.lumped().ku_ring, held.torsional_on_radius(r_b)) < 1e-12);
+    let rigid = fitted(&[]);
+    let ku_rigid = rigid.lumped().ku_ring;
+    assert!(rel(ku_rigid, k.torsional_on_radius(r_b)) < 1e-12);
+    let u = Dofs::RING + 2;
+    let twist_rigid = equations(&rigid).static_equilibrium().unwrap()[u];
+    let d = equations(&flex);
+    let q = d.static_equilibrium().unwrap();
+    let r = d.ring().unwrap();
+    let torsion: Vec<usize> = (0..r.modes.len())
+        .filter(|&j| r.modes[j].order == 0 && r.modes[j].radial.abs() < 1e-6)
+        .collect();
+    assert_eq!(torsion.len(), 1, "one torsion mode below 3 kHz");
+    let twist_modes: f64 = torsion
+        .iter()
+        .map(|&j| r.gradient(j, 0, 0.0).0 * q[r.first + j])
+        .sum();
+    let twist_flex = q[u] + twist_modes;
+    let c_modes: f64 = torsion
+        .iter()
+        .map(|&j| {
+            let md = &r.modes[j];
+            r.gradient(j, 0, 0.0).0.powi(2) / (md.mass * md.omega * md.omega)
+        })
+        .sum();
+    let ratio = (1.0 / flex.lumped().ku_ring + c_modes) * ku_rigid;
+    // The two factors of the modes' part (one torsion mode).
+    let f = coupled
+        .iter()
+        .find(|f| f.family == gearsweep::model::ring_fe::Family::Torsional)
+        .unwrap();
+    let v_bar =
+        (fe_c(&[f]) * (2.0 * std::f64::consts::PI * f.freq_hz * surface.r_m).powi(2)).sqrt();
+    let lever = (surface.r_m * r.cos_ar / r_b).powi(2);
+    let point = (f.at_probes[0][1] / v_bar).powi(2);
+    eprintln!(
+        "k_θ {:.6e} N·m/rad, modal {:.6e}; torsion share {share:.5}; twist rigid \
+         {twist_rigid:.6e} m, modal {twist_flex:.6e} m (modes {twist_modes:.6e}); ratio \
+         {:.6} (parameters {ratio:.6}); lever² {lever:.5}, (V_probe/V̄)² {point:.5}",
+        k.torsional_n_m_per_rad,
+        held.torsional_n_m_per_rad,
+        twist_flex / twist_rigid
+    );
+    assert!(share > 0.1 && share < 1.0, "{share}");
+    assert!(
+        twist_modes / twist_flex > 0.5 * share,
+        "{twist_modes} of {twist_flex}"
+    );
+    assert!(
+        rel(twist_flex / twist_rigid, ratio) < 1e-3,
+        "{twist_flex} vs {twist_rigid}"
+    );
+    assert!(
+        rel(c_modes, lever * point * c * r_b * r_b) < 1e-6,
+        "{c_modes}"
+    );
+    assert!(ratio > 1.0 && ratio < 1.1, "{ratio}");
 }

@@ -19,6 +19,14 @@
 //!
 //! Both are one band Cholesky of the harmonic's stiffness with the clamp applied; a free body
 //! (no clamp) has no static stiffness and is an error.
+//!
+//! **Torsional share of coupled modes**: the clamped m = 0 torsional set has no rigid motion,
+//! so its static compliance is the sum over its modes (φ_k of unit modal mass, ω_k; modal
+//! expansion of K⁻¹ = Σ φ_k φ_kᵀ / ω_k²): with V̄_k = Σ w_l V_l,k the work-conjugate
+//! tangential amplitude of mode k at the surface, V̄ = F Σ_k V̄_k² / ω_k² and
+//! 1/k_θ = Σ_k V̄_k² / (ω_k² R²) (rad/(N·m)). The modes a run couples hold the part of that sum
+//! over them ([`modal_torsional_compliance`]); the body's support carries the rest
+//! ([`SupportStiffness::less_torsional_compliance`]), so support plus modes is 1/k_θ exactly.
 
 use super::assemble::{self, Set};
 use super::element;
@@ -49,6 +57,17 @@ impl SupportStiffness {
         })
     }
 
+    /// This stiffness with the torsional compliance `modal_rad_per_n_m` (rad/(N·m)) that coupled
+    /// m = 0 torsion modes already carry taken out: torsional 1 / (1/k_θ − c), radial
+    /// unchanged; `None` when c is not below 1/k_θ.
+    pub fn less_torsional_compliance(&self, modal_rad_per_n_m: f64) -> Option<Self> {
+        let residual = 1.0 / self.torsional_n_m_per_rad - modal_rad_per_n_m;
+        (residual > 0.0 && residual.is_finite()).then_some(Self {
+            torsional_n_m_per_rad: 1.0 / residual,
+            ..*self
+        })
+    }
+
     /// The torsional stiffness on the lumped model's coordinate u = r θ of radius `r_m`
     /// (k_θ / r², N/m).
     pub fn torsional_on_radius(&self, r_m: f64) -> f64 {
@@ -74,6 +93,40 @@ pub fn modal_radial_compliance<'a>(modes: impl IntoIterator<Item = &'a FeMode>) 
             Some(delta * delta / (omega * omega))
         })
         .sum()
+}
+
+/// The quasi-static torsional compliance, rad/(N·m), that the m = 0 torsion modes among `modes`
+/// (FE modes of `section` on the mesh `opts` asks for) add for a moment spread uniformly over
+/// `surface` (module docs): Σ V̄_k² / (ω_k² R²), V̄_k = Σ w_l V_l,k the surface average of the
+/// unit-modal-mass shape's tangential amplitude, the same weights as [`support_stiffness`].
+pub fn modal_torsional_compliance<'a>(
+    section: &Section,
+    mat: &Elastic,
+    opts: &FeOptions,
+    surface: &Surface,
+    modes: impl IntoIterator<Item = &'a FeMode>,
+) -> Result<f64, RingFeError> {
+    let mesh = checked_mesh(section, mat, opts)?;
+    let weights = surface_weights(&mesh, surface).ok_or(RingFeError::ProbeOutside {
+        index: 0,
+        r_m: surface.r_m,
+        z_m: 0.5 * (surface.z_min_m + surface.z_max_m),
+    })?;
+    let r = surface.r_m;
+    let sum = modes
+        .into_iter()
+        .filter(|f| f.harmonic == 0 && f.family == Family::Torsional)
+        .filter(|f| f.class != ModeClass::RigidBody && f.freq_hz > 0.0)
+        .map(|f| {
+            let v: f64 = weights
+                .iter()
+                .filter_map(|&(node, w)| f.shape.get(node).map(|u| w * u[1]))
+                .sum();
+            let omega = 2.0 * std::f64::consts::PI * f.freq_hz;
+            v * v / (omega * omega * r * r)
+        })
+        .sum();
+    Ok(sum)
 }
 
 /// The cylinder r = `r_m`, z = `z_min_m`..`z_max_m` of the section where the loads act.

@@ -581,6 +581,67 @@ fn static_support_stiffness_of_a_clamped_tube_is_the_cantilevers() {
     );
 }
 
+/// The clamped m = 0 torsional set has no rigid motion, so its static compliance is the modal
+/// expansion over all its modes (statics module docs): on a tube small enough for the dense
+/// eigensolver to return every mode of both m = 0 sets (2 × 5 elements), Σ V̄_k²/(ω_k² R²) of
+/// the surface averages equals 1/k_θ of the static solution to 1e-9 (round-off of some 50
+/// eigenpairs). The
+/// lowest torsion mode alone holds part of it; the support less that part plus the part is
+/// 1/k_θ again (1e-12), and a part as large as 1/k_θ is refused.
+#[test]
+fn torsion_modes_sum_to_the_static_torsional_compliance() {
+    let (ri, ro, l) = (0.1, 0.105, 0.1);
+    let s = Section {
+        blocks: vec![block(ri, ro, 0.0, l)],
+        clamps: vec![Clamp::AxialFace {
+            z_m: 0.0,
+            r_min_m: ri,
+            r_max_m: ro,
+        }],
+    };
+    let opts = FeOptions {
+        element_size_m: 0.02,
+        harmonic_max: 0,
+        modes_per_harmonic: 1000,
+        ..FeOptions::default()
+    };
+    let surface = statics::Surface {
+        r_m: ri,
+        z_min_m: 0.0,
+        z_max_m: l,
+    };
+    let probe = Point {
+        r_m: ri,
+        z_m: 0.5 * l,
+    };
+    let fe = analyse(&s, &STEEL, &opts, &[probe]).unwrap();
+    let torsion: Vec<&FeMode> = fe
+        .modes
+        .iter()
+        .filter(|f| f.family == Family::Torsional)
+        .collect();
+    assert!(torsion.len() >= 30, "{} torsion modes", torsion.len());
+    let k = statics::support_stiffness(&s, &STEEL, &opts, &surface).unwrap();
+    let all =
+        statics::modal_torsional_compliance(&s, &STEEL, &opts, &surface, fe.modes.iter()).unwrap();
+    let c_static = 1.0 / k.torsional_n_m_per_rad;
+    assert!((all / c_static - 1.0).abs() < 1e-9, "{all} vs {c_static}");
+    let lowest = torsion
+        .iter()
+        .copied()
+        .min_by(|a, b| a.freq_hz.total_cmp(&b.freq_hz));
+    let part = statics::modal_torsional_compliance(&s, &STEEL, &opts, &surface, lowest).unwrap();
+    assert!(part > 0.0 && part < c_static, "{part} of {c_static}");
+    let held = k.less_torsional_compliance(part).unwrap();
+    assert_eq!(held.radial_n_per_m, k.radial_n_per_m);
+    let total = 1.0 / held.torsional_n_m_per_rad + part;
+    assert!(
+        (total / c_static - 1.0).abs() < 1e-12,
+        "{total} vs {c_static}"
+    );
+    assert_eq!(k.less_torsional_compliance(c_static), None);
+}
+
 /// The cache analyses each distinct input once and shares it: the same section twice is one
 /// analysis, a section 1 µm thicker is another.
 #[test]

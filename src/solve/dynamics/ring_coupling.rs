@@ -7,9 +7,16 @@ use crate::solve::inputs::RingModeDyn;
 /// Coupling of the ring modes to the ring–planet meshes through the moving contact points
 /// θ_n(t) = ψ_n + Ω_c t (modal synthesis, docs/RING.md). The ring displacement at the contact point projected on
 /// the line of action (Lin & Parker's ring gradient (−sin ψ_rn, cos ψ_rn) at ψ_rn = ψ_n + α_r)
-/// is −w sin α_r + v cos α_r, so mode k enters δ_rn with
-/// G_kn(t) = −sin α_r R_k cos(m(θ_n − θ_o)) + cos α_r T_k sin(m(θ_n − θ_o)),
-/// and the mesh force loads the mode with −F_rn G_kn (virtual work: the same gradient).
+/// is −w sin α_r + v cos α_r. A mode of order m ≥ 1 has the shape w = R cos φ, v = T sin φ,
+/// φ = m(θ − θ_o), so it enters δ_rn with
+/// G_kn(t) = −sin α_r R_k cos(m(θ_n − θ_o)) + cos α_r T_k sin(m(θ_n − θ_o)).
+/// A mode of order 0 has the uniform shape w = R, v = T (`RingMode::shape_at`): a breathing
+/// R and a twist T of the rim, so G_k = −sin α_r R_k + cos α_r T_k at every planet and
+/// dG_k/dt = 0 (the terms m Ω_c of the turning contact points vanish). Its sign is the lumped
+/// ring's: a rigid rotation θ of the ring (Lin & Parker's u_r = r_b θ, gradient +1 in δ_rn)
+/// moves the rim at the pitch radius r by v = r θ, and cos α_r v = r_b θ = u_r, so a twist
+/// T > 0 (the sense of a positive θ) lengthens δ_rn as a positive u_r does. The mesh force
+/// loads the mode with −F_rn G_kn (virtual work: the same gradient).
 #[derive(Debug, Clone, PartialEq)]
 pub struct RingCoupling {
     /// Index of the first modal DOF.
@@ -34,8 +41,10 @@ pub struct RingCoupling {
 
 /// Constants of one mode's gradient: with φ = m(θ − θ_o),
 /// G = A cos φ + B sin φ and dG/dt = m Ω_c (B cos φ − A sin φ), A = −sin α_r R, B = cos α_r T
-/// ([`RingCoupling`]); cos φ and sin φ follow from cos mθ, sin mθ by the angle-difference
-/// identities with the stored cos mθ_o, sin mθ_o.
+/// for m ≥ 1, and A = −sin α_r R + cos α_r T, B = 0 for m = 0 (φ = 0: G = A, dG/dt = 0;
+/// [`RingCoupling`]); cos φ and sin φ follow from cos mθ, sin mθ by the angle-difference
+/// identities with the stored cos mθ_o, sin mθ_o. Every consumer reads G as
+/// Re((A − iB) e^{iφ}), which the m = 0 constants keep.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RingModeCoef {
     /// Circumferential order m.
@@ -44,9 +53,9 @@ pub struct RingModeCoef {
     pub cos_o: f64,
     /// sin(m θ_o).
     pub sin_o: f64,
-    /// A = −sin α_r R.
+    /// A = −sin α_r R (m ≥ 1); −sin α_r R + cos α_r T (m = 0).
     pub a: f64,
-    /// B = cos α_r T.
+    /// B = cos α_r T (m ≥ 1); 0 (m = 0).
     pub b: f64,
     /// m Ω_c (rad/s).
     pub m_omega: f64,
@@ -57,6 +66,9 @@ impl RingCoupling {
     #[inline]
     pub fn gradient(&self, k: usize, planet: usize, t: f64) -> (f64, f64) {
         let md = &self.modes[k];
+        if md.order == 0 {
+            return (-self.sin_ar * md.radial + self.cos_ar * md.tangential, 0.0);
+        }
         let m = f64::from(md.order);
         let th = self.angles[planet] + self.omega_c * t;
         let (s, c) = (m * (th - md.theta_o)).sin_cos();
@@ -77,12 +89,17 @@ impl RingCoupling {
             .map(|md| {
                 let m = f64::from(md.order);
                 let (so, co) = (m * md.theta_o).sin_cos();
+                let (a, b) = if md.order == 0 {
+                    (-sin_ar * md.radial + cos_ar * md.tangential, 0.0)
+                } else {
+                    (-sin_ar * md.radial, cos_ar * md.tangential)
+                };
                 RingModeCoef {
                     order: md.order as usize,
                     cos_o: co,
                     sin_o: so,
-                    a: -sin_ar * md.radial,
-                    b: cos_ar * md.tangential,
+                    a,
+                    b,
                     m_omega: m * omega_c,
                 }
             })
