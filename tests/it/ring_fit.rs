@@ -143,11 +143,12 @@ const METRICS: [&str; 5] = [
 /// The rigid limit of the ring structure (docs/RING.md §7.3, §7.6): `ring.stiffness_scale`
 /// stands for the structure's E (modal stiffnesses and the default static supports alike).
 /// The rigid ring rests on the structure's static stiffness; the modal ring's body rests on
-/// that stiffness less the quasi-static compliance of the coupled m = 1 modes, so its m = 1
+/// that stiffness less the quasi-static compliance of the coupled m = 1 modes (and of the m = 0
+/// torsion modes: the next test), so its m = 1
 /// compliance at the mesh circle (support plus modes, here summed from the coupled `RingMode`s,
 /// not from the FE) is the static one to round-off (bound 1e-9). With the structure 10⁴×
 /// stiffer the coupled run's metrics equal the rigid ring's within 0.5 % (measured: −0.35 % on
-/// the ring's RMS acceleration, the largest); 100× stiffer is not yet rigid (measured −25.5 %:
+/// the ring's RMS acceleration, the largest); 100× stiffer is not yet rigid (measured −26.5 %:
 /// the elastic shapes m ≠ 1 that no support spring holds still soften the ring meshes) and
 /// lies further away. With no ring mode coupled (`ring.max_frequency_hz` below every mode) the
 /// coupled run is the rigid run (measured within 7e-5: the modal path's start and step differ
