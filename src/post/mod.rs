@@ -1,6 +1,7 @@
 //! Layer 3, post-processing: one run from system to metrics, spectra and time series, and the
 //! serialisable reports the command line prints (`info`, `modes`, `resonance_map`, `ring`, `run_report`).
 
+mod carrier_branch;
 pub mod checks;
 pub mod coexist;
 pub mod info;

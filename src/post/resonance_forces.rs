@@ -18,6 +18,7 @@ use serde::Serialize;
 
 use crate::model::raw::Phasing;
 use crate::model::system::System;
+use crate::post::carrier_branch::CarrierSpeed;
 use crate::post::modes::OrderShare;
 use crate::solve::coupled;
 use crate::solve::dynamics::SolveError;
@@ -97,7 +98,7 @@ impl ForcedMap {
         let k = sys.kinematics();
         // n_sun where l f_mesh = f: f_mesh ∝ n_sun.
         let per_rpm = k.map_or(f64::NAN, |k| k.f_mesh / k.f_sun / 60.0);
-        let carrier = CarrierSpeed::new(sys, &d, per_rpm);
+        let carrier = CarrierSpeed::new(sys, &d, &modes, harmonics, per_rpm)?;
         let mut rows: Vec<ForcedRow> = forces
             .iter()
             .filter(|f| f.force > 1e-9 * fmax)
@@ -106,7 +107,7 @@ impl ForcedMap {
                 let rpm = f.frequency_hz / (f64::from(f.harmonic) * per_rpm);
                 ForcedRow {
                     sun_speed_rpm: rpm,
-                    carrier_speed_rpm: carrier.speed_rpm(f.mode, f.harmonic, rpm),
+                    carrier_speed_rpm: carrier_speed_rpm(&carrier, f.mode, f.multiplicity, f.harmonic, rpm),
                     harmonic: f.harmonic,
                     mode: f.mode + 1,
                     multiplicity: f.multiplicity,
@@ -144,65 +145,17 @@ impl ForcedMap {
     }
 }
 
-/// Fixed-point iterations of [`carrier_speed_rpm`] (the carrier-frame frequencies change by a
-/// few m f_c over a resonance's shift, so three steps converge far below a speed step).
-const CARRIER_ITERATIONS: usize = 3;
-
-/// What [`carrier_speed_rpm`] needs: the equations, the lumped speed terms and the rates.
-struct CarrierSpeed<'a> {
-    d: &'a crate::solve::dynamics::Dynamics,
-    lumped: crate::model::lumped::LumpedModel,
-    gyroscopic: bool,
-    omega_built: f64,
-    /// Carrier speed per sun rpm (rad/s per rpm).
-    omega_per_rpm: f64,
-    /// Mesh frequency per sun rpm (Hz per rpm).
-    mesh_per_rpm: f64,
-}
-
-impl<'a> CarrierSpeed<'a> {
-    fn new(sys: &System, d: &'a crate::solve::dynamics::Dynamics, mesh_per_rpm: f64) -> Self {
-        let k = sys.kinematics();
-        let gyroscopic = sys.solver().gyroscopic;
-        let omega = k.map_or(0.0, |k| k.omega_carrier);
-        Self {
-            d,
-            lumped: crate::model::lumped::LumpedModel::new(sys),
-            gyroscopic,
-            omega_built: if gyroscopic { omega } else { 0.0 },
-            omega_per_rpm: omega / sys.operating().sun_speed_rpm,
-            mesh_per_rpm,
-        }
-    }
-
-    /// [`carrier_speed_rpm`] of mode `mode` (0-based, ascending) under harmonic `l`, from `rpm`.
-    fn speed_rpm(&self, mode: usize, l: u32, rpm: f64) -> f64 {
-        carrier_speed_rpm(self, mode, l, rpm)
-    }
-}
-
 /// The sun speed n where l·f_mesh(n) equals the carrier-frame frequency f_k(n) of mode k's
 /// branch (`solve::coupled::carrier_modes`: the modes of the same equations in the carrier
 /// frame, where the contact points stand still, with the gyroscopic and rotating-frame terms at
 /// the carrier speed of n), by fixed-point iteration n ← f_k(n)/(l f_mesh per rpm) from the map's
-/// speed. Branch k is the k-th carrier-frame mode in ascending frequency (at Ω_c = 0 the two
-/// analyses coincide, ordering included). NaN if the analysis fails.
-fn carrier_speed_rpm(c: &CarrierSpeed<'_>, mode: usize, l: u32, rpm: f64) -> f64 {
-    let mut n = rpm;
-    for _ in 0..CARRIER_ITERATIONS {
-        let modes = crate::solve::coupled::carrier_modes(
-            c.d,
-            &c.lumped,
-            c.gyroscopic,
-            c.omega_built,
-            c.omega_per_rpm * n,
-        );
-        let Some(f) = modes.ok().and_then(|m| m.get(mode).map(|m| m.frequency_hz)) else {
-            return f64::NAN;
-        };
-        n = f / (f64::from(l) * c.mesh_per_rpm);
-    }
-    n
+/// speed. The branch is followed by its shape from the map's mode at Ω_c = 0, not by its rank
+/// in ascending frequency ([`carrier_branch`](super::carrier_branch): modal assurance criterion
+/// over small speed steps, a degenerate group as its subspace, the split member that harmonic l
+/// drives hardest), so a crossing of two branches does not switch it. NaN if the analysis fails.
+fn carrier_speed_rpm(c: &CarrierSpeed<'_>, mode: usize, multiplicity: usize, l: u32, rpm: f64) -> f64 {
+    c.fixed_point(mode, multiplicity, l, rpm)
+        .map_or(f64::NAN, |(n, _)| n)
 }
 
 /// The text form: a heading line, a column header and one line per row, each ending in a

@@ -318,6 +318,46 @@ pub fn carrier_modes(
         .collect())
 }
 
+/// One eigenpair of the carrier-frame system at one carrier speed, for following a branch by
+/// its shape ([`carrier_shapes`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct CarrierShape {
+    /// Frequency in the carrier frame Im λ/2π (Hz).
+    pub frequency_hz: f64,
+    /// Mass-scaled displacement part ũ = M^{1/2} u (re, im), unit Euclidean norm: ũ_aᴴ ũ_b is
+    /// the mass-weighted inner product u_aᴴ M u_b of two modes' displacements.
+    pub shape: Vec<(f64, f64)>,
+}
+
+/// The eigenpairs of the carrier-frame system of `d` at carrier speed `omega_c` (rad/s), in the
+/// order and with the frequencies of [`carrier_modes`] (same matrices, same eigensolver), each
+/// with its mass-scaled displacement shape normalised to unit length.
+pub fn carrier_shapes(
+    d: &Dynamics,
+    lumped: &LumpedModel,
+    gyroscopic: bool,
+    omega_built: f64,
+    omega_c: f64,
+) -> Result<Vec<CarrierShape>, ModalError> {
+    let (m, g, k) = carrier_matrices(d, lumped, gyroscopic, omega_built, omega_c);
+    let modes = gyroscopic_eigen(&m, &g, &k, d.n)?;
+    Ok(modes
+        .into_iter()
+        .map(|((_, im), u)| {
+            let norm = u
+                .iter()
+                .map(|&(a, b)| a * a + b * b)
+                .sum::<f64>()
+                .sqrt()
+                .max(f64::MIN_POSITIVE);
+            CarrierShape {
+                frequency_hz: im / (2.0 * PI),
+                shape: u.iter().map(|&(a, b)| (a / norm, b / norm)).collect(),
+            }
+        })
+        .collect())
+}
+
 /// Ring orders (share of the mode's energy) and fixed-frame lines (share of the ring energy)
 /// of a carrier-frame mode with ring part `u` (mass-scaled, complex) at carrier-frame frequency
 /// `f` (Hz). A twin pair with amplitudes A (cos) and B (sin) is the forward wave (A − iB)/2 at

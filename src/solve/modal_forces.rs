@@ -61,11 +61,11 @@ fn fourier(x: &[f64], l: u32) -> (f64, f64) {
 }
 
 /// A complex vector as its real and imaginary parts.
-type ComplexVector = (Vec<f64>, Vec<f64>);
+pub type ComplexVector = (Vec<f64>, Vec<f64>);
 
 /// The excitation vectors F_l (real and imaginary parts), l = 1..=`harmonics`, of `d` about its
 /// static equilibrium at mean stiffness (`modes.k_mean`).
-fn excitation_vectors(
+pub fn excitation_vectors(
     d: &Dynamics,
     modes: &MeanModes,
     harmonics: u32,
