@@ -14,12 +14,17 @@
 //! a step whose weakest chosen projection is below [`STEP_MAC`] is halved, down to
 //! [`MAX_HALVINGS`] halvings. So two branches that cross at grid resolution keep their shapes
 //! (the rank order would switch there), and a veering resolved by the halved steps is followed
-//! through its continuous change of shape. A degenerate group (twin pair) is split by the
-//! carrier frame into members at about ±m Ω_c: the tracked object is the group's subspace
-//! (the r best-projected eigenpairs, orthonormalised, at every step), and at the target the
-//! member that the mesh harmonic drives hardest is taken, the largest |uᴴ F_l| with u = M^{−1/2} ũ
-//! (for the undamped gyroscopic system uᴴ is the left eigenvector of an imaginary eigenvalue, so
-//! uᴴ F_l is that member's modal force).
+//! through its continuous change of shape.
+//!
+//! Twins: the carrier frame turns a twin pair into forward and backward waves at about ±m Ω_c,
+//! each with half of either start shape, so a degenerate group, together with its neighbours
+//! within [`NEAR_REL`] in frequency (near-degenerate twins the loads split), is followed as one
+//! subspace (the r best-projected eigenpairs, orthonormalised, at every step). At the target the
+//! members are ranked by their modal force |uᴴ F_l|, u = M^{−1/2} ũ (for the undamped gyroscopic
+//! system uᴴ is the left eigenvector of an imaginary eigenvalue, so uᴴ F_l is that member's
+//! modal force), and the cluster's start modes by |φᵀ F_l|: the row takes the member at its own
+//! rank, so the loaded combination of a split pair gets the member the harmonic drives hardest
+//! and a degenerate group's row the most driven member.
 
 use std::cell::RefCell;
 use std::collections::HashMap;
@@ -136,7 +141,9 @@ impl<'a> CarrierSpeed<'a> {
         )
         .ok()
         .map(Rc::new)?;
-        self.solved.borrow_mut().insert(rpm.to_bits(), Rc::clone(&s));
+        self.solved
+            .borrow_mut()
+            .insert(rpm.to_bits(), Rc::clone(&s));
         Some(s)
     }
 
@@ -165,7 +172,10 @@ impl<'a> CarrierSpeed<'a> {
             }
             None => 0.0,
         };
-        let own: f64 = (mode..mode + multiplicity.max(1)).map(force).sum::<f64>().sqrt();
+        let own: f64 = (mode..mode + multiplicity.max(1))
+            .map(force)
+            .sum::<f64>()
+            .sqrt();
         let position = (lo..hi)
             .filter(|&k| !(mode..mode + multiplicity.max(1)).contains(&k))
             .filter(|&k| force(k).sqrt() > own)
@@ -192,7 +202,12 @@ impl<'a> CarrierSpeed<'a> {
         let mut prev = self.solve(0.0)?;
         let (chosen, s) = choose(&basis, &prev, r);
         weakest = weakest.min(s);
-        basis = orthonormal(&chosen.iter().map(|&j| prev[j].shape.clone()).collect::<Vec<_>>());
+        basis = orthonormal(
+            &chosen
+                .iter()
+                .map(|&j| prev[j].shape.clone())
+                .collect::<Vec<_>>(),
+        );
         let last = (rpm / GRID_RPM).ceil().max(1.0) as usize;
         let mut chosen = chosen;
         for i in 1..=last {
@@ -248,7 +263,12 @@ impl<'a> CarrierSpeed<'a> {
     ) -> Option<(Vec<usize>, Basis, f64)> {
         let (chosen, s) = choose(basis, next, r);
         if s >= STEP_MAC || depth >= MAX_HALVINGS {
-            let b = orthonormal(&chosen.iter().map(|&j| next[j].shape.clone()).collect::<Vec<_>>());
+            let b = orthonormal(
+                &chosen
+                    .iter()
+                    .map(|&j| next[j].shape.clone())
+                    .collect::<Vec<_>>(),
+            );
             return Some((chosen, b, s));
         }
         let mid = 0.5 * (from + to);
@@ -296,9 +316,11 @@ fn projection(basis: &Basis, u: &[(f64, f64)]) -> f64 {
 
 /// aᴴ b.
 fn dot(a: &[(f64, f64)], b: &[(f64, f64)]) -> (f64, f64) {
-    a.iter().zip(b).fold((0.0, 0.0), |(re, im), (&(ar, ai), &(br, bi))| {
-        (re + ar * br + ai * bi, im + ar * bi - ai * br)
-    })
+    a.iter()
+        .zip(b)
+        .fold((0.0, 0.0), |(re, im), (&(ar, ai), &(br, bi))| {
+            (re + ar * br + ai * bi, im + ar * bi - ai * br)
+        })
 }
 
 /// The `r` eigenpairs of `shapes` best projected on `basis` (ascending index) and the weakest
@@ -365,7 +387,8 @@ mod tests {
     /// speed lies more than 1 % away (the verification tolerance), so rank tracking fails here.
     #[test]
     fn shape_tracking_keeps_the_branch_that_rank_order_switches() {
-        let sys = samples::paper_l_ring_with(&[("planets.count", "3"), ("ring.model", "\"modal\"")]);
+        let sys =
+            samples::paper_l_ring_with(&[("planets.count", "3"), ("ring.model", "\"modal\"")]);
         let d = crate::solve::run::equations(&sys, &Caches::new()).unwrap();
         let modes = MeanModes::of(&d).unwrap();
         let k = sys.kinematics().unwrap();

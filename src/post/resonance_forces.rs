@@ -107,7 +107,13 @@ impl ForcedMap {
                 let rpm = f.frequency_hz / (f64::from(f.harmonic) * per_rpm);
                 ForcedRow {
                     sun_speed_rpm: rpm,
-                    carrier_speed_rpm: carrier_speed_rpm(&carrier, f.mode, f.multiplicity, f.harmonic, rpm),
+                    carrier_speed_rpm: carrier_speed_rpm(
+                        &carrier,
+                        f.mode,
+                        f.multiplicity,
+                        f.harmonic,
+                        rpm,
+                    ),
                     harmonic: f.harmonic,
                     mode: f.mode + 1,
                     multiplicity: f.multiplicity,
@@ -153,7 +159,13 @@ impl ForcedMap {
 /// in ascending frequency ([`carrier_branch`](super::carrier_branch): modal assurance criterion
 /// over small speed steps, a degenerate group as its subspace, the split member that harmonic l
 /// drives hardest), so a crossing of two branches does not switch it. NaN if the analysis fails.
-fn carrier_speed_rpm(c: &CarrierSpeed<'_>, mode: usize, multiplicity: usize, l: u32, rpm: f64) -> f64 {
+fn carrier_speed_rpm(
+    c: &CarrierSpeed<'_>,
+    mode: usize,
+    multiplicity: usize,
+    l: u32,
+    rpm: f64,
+) -> f64 {
     c.fixed_point(mode, multiplicity, l, rpm)
         .map_or(f64::NAN, |(n, _)| n)
 }
