@@ -39,9 +39,10 @@ use crate::solve::modal::RIGID_BODY_HZ;
 use crate::solve::modal_forces::{ComplexVector, excitation_vectors};
 
 /// Sun-speed step of the shared grid of carrier-frame solutions (rpm). At the paper set's
-/// highest ring order m = 7 a step moves a twin pair's carrier-frame split 2 m Ω_c by 0.7 Hz,
-/// below the spacing of all but the closest modes, which the halved steps resolve.
-pub const GRID_RPM: f64 = 25.0;
+/// highest ring order m = 7 a step moves each member of a twin pair by m Δf_c ≈ 1.3 Hz
+/// (f_c = f_sun z_s/(z_s + z_r)), below the spacing of all but the closest modes, which the
+/// halved steps resolve.
+pub const GRID_RPM: f64 = 50.0;
 
 /// Weakest accepted projection of a chosen eigenpair on the previous step's basis: above 0.5
 /// no other eigenpair can hold as much of the previous shape (nearly orthogonal modes), 0.8
@@ -54,7 +55,7 @@ pub const STEP_MAC: f64 = 0.8;
 /// ±m Ω_c, each with half of either start shape.
 pub const NEAR_REL: f64 = 5e-3;
 
-/// Halvings of a step whose projection stays below [`STEP_MAC`] (a step of 25/2⁶ ≈ 0.4 rpm).
+/// Halvings of a step whose projection stays below [`STEP_MAC`] (a step of 50/2⁶ ≈ 0.8 rpm).
 pub const MAX_HALVINGS: u32 = 6;
 
 /// Most fixed-point iterations of [`CarrierSpeed::fixed_point`] (the carrier-frame frequencies
@@ -62,8 +63,9 @@ pub const MAX_HALVINGS: u32 = 6;
 /// a step).
 pub const CARRIER_ITERATIONS: usize = 12;
 
-/// The fixed point has converged when a step moves the speed by less than this share.
-pub const CARRIER_CONVERGED: f64 = 1e-9;
+/// The fixed point has converged when a step moves the speed by less than this share (below
+/// 0.001 rpm, a tenth of the printed resolution, up to 10 000 rpm).
+pub const CARRIER_CONVERGED: f64 = 1e-7;
 
 /// A branch at one sun speed.
 #[derive(Debug, Clone, PartialEq)]
