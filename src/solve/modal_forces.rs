@@ -80,7 +80,7 @@ fn amplitude(x: &[f64], l: u32) -> (f64, f64) {
 }
 
 /// A complex vector as its real and imaginary parts.
-type ComplexVector = (Vec<f64>, Vec<f64>);
+pub type ComplexVector = (Vec<f64>, Vec<f64>);
 
 /// Samples per mesh cycle and per harmonic when a constant table carries a mesh error.
 const SAMPLES_PER_HARMONIC: usize = 64;
@@ -176,6 +176,20 @@ fn excitation(ph: &[MeshPhasors], n: usize, l: u32, w: f64) -> ComplexVector {
         }
     }
     (vr, vi)
+}
+
+/// The excitation vectors F_l, l = 1..=`harmonics`, of `d` about its static equilibrium at
+/// mean stiffness ([`excitation`]), each at the circular frequency 2π l f_mesh of the speed `d`
+/// was built for (the frequency enters only through the mesh damper's term on the error).
+pub fn excitation_vectors(
+    d: &Dynamics,
+    modes: &MeanModes,
+    harmonics: u32,
+) -> Result<Vec<ComplexVector>, SolveError> {
+    let ph = mesh_phasors(d, modes, harmonics)?;
+    Ok((1..=harmonics)
+        .map(|l| excitation(&ph, d.n(), l, 2.0 * PI * f64::from(l) * d.f_mesh()))
+        .collect())
 }
 
 /// Consecutive modes whose frequencies agree to [`DEGENERATE_REL`]: one degenerate subspace
