@@ -529,6 +529,18 @@ fn default_mesh_is_converged_on_an_l_ring() {
     assert!(checked >= 10, "{checked} modes below 3 kHz");
 }
 
+/// A tube r = `ri`..`ro` (m), z = 0..`l` (m), clamped over its face at z = 0.
+fn clamped_tube(ri: f64, ro: f64, l: f64) -> Section {
+    Section {
+        blocks: vec![block(ri, ro, 0.0, l)],
+        clamps: vec![Clamp::AxialFace {
+            z_m: 0.0,
+            r_min_m: ri,
+            r_max_m: ro,
+        }],
+    }
+}
+
 /// A thin tube (R = 0.1 m mean, t = 5 mm, L = 2 m) clamped on its end face z = 0, loaded over
 /// its whole inner surface, as a cantilever. Torsion (uniform torque per length, twist
 /// averaged over the length): k_θ = 3 G J / L with J = π(r_o⁴ − r_i⁴)/2, exact for a circular
@@ -542,14 +554,7 @@ fn default_mesh_is_converged_on_an_l_ring() {
 fn static_support_stiffness_of_a_clamped_tube_is_the_cantilevers() {
     let (rm, t, l) = (0.1, 0.005, 2.0);
     let (ri, ro) = (rm - t / 2.0, rm + t / 2.0);
-    let s = Section {
-        blocks: vec![block(ri, ro, 0.0, l)],
-        clamps: vec![Clamp::AxialFace {
-            z_m: 0.0,
-            r_min_m: ri,
-            r_max_m: ro,
-        }],
-    };
+    let s = clamped_tube(ri, ro, l);
     let opts = FeOptions {
         element_size_m: 0.01,
         ..FeOptions::default()
@@ -591,14 +596,7 @@ fn static_support_stiffness_of_a_clamped_tube_is_the_cantilevers() {
 #[test]
 fn torsion_modes_sum_to_the_static_torsional_compliance() {
     let (ri, ro, l) = (0.1, 0.105, 0.1);
-    let s = Section {
-        blocks: vec![block(ri, ro, 0.0, l)],
-        clamps: vec![Clamp::AxialFace {
-            z_m: 0.0,
-            r_min_m: ri,
-            r_max_m: ro,
-        }],
-    };
+    let s = clamped_tube(ri, ro, l);
     let opts = FeOptions {
         element_size_m: 0.02,
         harmonic_max: 0,
