@@ -23,6 +23,7 @@ use std::sync::Arc;
 use crate::model::excitation::RingSettings;
 use crate::model::frd::{self, CalculixSettings, CircleMode};
 use crate::model::gearset::GearSet;
+use crate::model::lumped_params::LumpedParams;
 use crate::model::material::Material;
 use crate::model::raw::{RawRing, RingModelKind, RingSource};
 use crate::model::ring_fe::{self, Family, FeModes, ModeClass, RingFeCache, SupportStiffness};
@@ -541,11 +542,7 @@ impl RingBody {
         let (elastic, probes) = fe_inputs(st, material);
         let opts = ring_fe::FeOptions::default();
         let err = |e: ring_fe::RingFeError| map.error("ring.structure", e.to_string());
-        let surface = ring_fe::statics::Surface {
-            r_m: st.mesh_point.r_m,
-            z_min_m: 0.0,
-            z_max_m: st.rim_width_m,
-        };
+        let surface = mesh_surface(st);
         let support = cache
             .support_stiffness(&st.section, &elastic, &opts, &surface)
             .map_err(err)?;
@@ -610,6 +607,16 @@ fn modal_support(
             ),
         )
     })
+}
+
+/// The surface of `st` where the meshes act: the cylinder of the mesh point's radius R (the
+/// body's inner surface, the root circle) over the rim's width.
+pub fn mesh_surface(st: &RingStructure) -> ring_fe::statics::Surface {
+    ring_fe::statics::Surface {
+        r_m: st.mesh_point.r_m,
+        z_min_m: 0.0,
+        z_max_m: st.rim_width_m,
+    }
 }
 
 /// The FE material of `material` and the probes of `st` (mesh point, rim probe).
@@ -814,28 +821,35 @@ pub struct RingInput<'a> {
     /// Radius at which the shapes are given (m): the ring pitch radius, the lumped ring
     /// radius for a lumped-only system.
     pub mesh_radius: f64,
+    /// The ring's operating pitch radius R_pitch = r_b / cos α_r (m; r_b the lumped ring's
+    /// base radius, α_r the ring–planet operating pressure angle of the lumped model): the
+    /// radius of the point where the line of action crosses the pitch circle, to which the
+    /// m = 0 torsion modes' twist is carried ([`torsion_pitch_tangential`]).
+    pub pitch_radius_m: f64,
     /// The system's name, labelling messages that belong to no file.
     pub system_name: &'a str,
 }
 
 impl<'a> RingInput<'a> {
     /// The ring input of a system with `[ring]` settings `settings`, ring body `body`, gear
-    /// set `gears`,
-    /// material `material`, lumped ring radius `lumped_ring_radius` (m) and name `name`.
+    /// set `gears`, material `material`, lumped parameters `lumped` (the ring's base radius
+    /// and operating pressure angle) and name `name`.
     pub fn new(
         settings: &'a RingSettings,
         body: &'a RingBody,
         gears: Option<&GearSet>,
         material: &'a Material,
-        lumped_ring_radius: f64,
+        lumped: &LumpedParams,
         name: &'a str,
     ) -> Self {
+        let r_b = lumped.ring.radius;
         Self {
             settings,
             body,
             rim: gears.and_then(RimSection::of),
             material,
-            mesh_radius: gears.map_or(lumped_ring_radius, |g| g.ring.pitch),
+            mesh_radius: gears.map_or(r_b, |g| g.ring.pitch),
+            pitch_radius_m: r_b / lumped.alpha_r.cos(),
             system_name: name,
         }
     }
@@ -968,8 +982,9 @@ pub fn load(
 /// The ring modes of `[ring.structure]` by the built-in finite elements
 /// ([`ring_fe::analyse`] with its default options, probes at the structure's mesh point and
 /// rim probe; the body's cached analysis when [`RingBody::with_fe`] made one): rigid-body
-/// motions left out, each mode scaled as [`scaled_mode`] says (the same rule as the CalculiX
-/// import, so the two routes compare), ascending in frequency.
+/// motions left out, the m = 0 torsion modes' tangential amplitude carried to the pitch point
+/// ([`torsion_pitch_tangential`]), each mode scaled as [`scaled_mode`] says (the same rule as
+/// the CalculiX import, so the two routes compare), ascending in frequency.
 fn structure_modes(input: &RingInput) -> Result<Vec<RingMode>, SpecError> {
     let err = |rule: String| SpecError {
         file: format!("system `{}`", input.system_name),
@@ -982,25 +997,63 @@ fn structure_modes(input: &RingInput) -> Result<Vec<RingMode>, SpecError> {
         .structure
         .as_ref()
         .ok_or_else(|| err("source = \"structure\" needs a [ring.structure] table".into()))?;
+    let (elastic, probes) = fe_inputs(st, input.material);
+    let opts = ring_fe::FeOptions::default();
     let fe = match &input.body.fe_modes {
         Some(fe) => Arc::clone(fe),
         None => {
-            let (elastic, probes) = fe_inputs(st, input.material);
-            let opts = ring_fe::FeOptions::default();
             let fe = ring_fe::analyse(&st.section, &elastic, &opts, &probes);
             Arc::new(fe.map_err(|e| err(e.to_string()))?)
         }
     };
-    let mut modes = modes_of_fe(&fe, input.settings.damping_ratio);
+    let pitch_t = torsion_pitch_tangential(st, &elastic, &opts, &fe, input.pitch_radius_m)
+        .map_err(|e| err(e.to_string()))?;
+    let mut modes = modes_of_fe(&fe, &pitch_t, input.settings.damping_ratio);
     if let Some(top) = input.settings.max_frequency_hz {
         modes.retain(|m| m.frequency_hz <= top);
     }
     Ok(modes)
 }
 
+/// The tangential amplitude T_k = V̄_k R_pitch / R (m/√kg, unit modal mass) that each m = 0
+/// torsion mode of `fe` carries to the operating pitch circle of radius
+/// `pitch_radius_m` = r_b / cos α_r ([`RingInput::pitch_radius_m`]), by mode of `fe` (`None`
+/// for the other modes). V̄_k is the surface average over the mesh surface of
+/// radius R ([`mesh_surface`], [`ring_fe::statics::torsion_surface_tangential`]), the average
+/// the static support and its modal reduction use: under the mode the body twists by
+/// θ_k = V̄_k / R, and a rigid tooth on the twisting body carries its pitch point by R_pitch θ_k
+/// along the circle. Along the line of action that is cos α_r T_k = R_pitch cos α_r θ_k =
+/// r_b θ_k, the lumped ring's rotation coordinate u = r_b θ: the mode's quasi-static
+/// compliance on u, (cos α_r T_k)² / ω_k², is r_b² V̄_k² / (ω_k² R²), the part
+/// [`RingBody::modal_support`] took out of r_b² / k_θ, so support plus modes is the static
+/// torsional compliance on u exactly.
+pub fn torsion_pitch_tangential(
+    st: &RingStructure,
+    elastic: &ring_fe::Elastic,
+    opts: &ring_fe::FeOptions,
+    fe: &FeModes,
+    pitch_radius_m: f64,
+) -> Result<Vec<Option<f64>>, ring_fe::RingFeError> {
+    let surface = mesh_surface(st);
+    let v_bar = ring_fe::statics::torsion_surface_tangential(
+        &st.section,
+        elastic,
+        opts,
+        &surface,
+        &fe.modes,
+    )?;
+    let lever = pitch_radius_m / surface.r_m;
+    Ok(v_bar.into_iter().map(|v| v.map(|v| v * lever)).collect())
+}
+
 /// The ring modes of the FE result `fe` (rigid-body motions left out, scaled as
-/// [`scaled_mode`] says, damping ratio `damping`), ascending in frequency.
-pub fn modes_of_fe(fe: &FeModes, damping: f64) -> Vec<RingMode> {
+/// [`scaled_mode`] says, damping ratio `damping`), ascending in frequency. A mode whose entry
+/// of `pitch_tangential` (by mode of `fe`) is `Some(T)` enters with tangential amplitude T
+/// (unit modal mass) instead of its value at the mesh point: the m = 0 torsion modes with T at
+/// the pitch point ([`torsion_pitch_tangential`]), so, with R = 0 and T scaled to 1, their
+/// modal mass is 1/T² (kg at unit tangential amplitude at the pitch point). Every other mode
+/// keeps (R, T) at the mesh point (probe 0).
+pub fn modes_of_fe(fe: &FeModes, pitch_tangential: &[Option<f64>], damping: f64) -> Vec<RingMode> {
     let mut out = Vec::new();
     for (k, f) in fe.modes.iter().enumerate() {
         if f.class == ModeClass::RigidBody {
@@ -1021,10 +1074,14 @@ pub fn modes_of_fe(fe: &FeModes, damping: f64) -> Vec<RingMode> {
             .iter()
             .map(|u| (u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt())
             .fold(0.0, f64::max);
+        let mut rtz = f.at_probes[0];
+        if let Some(&Some(t)) = pitch_tangential.get(k) {
+            rtz[1] = t;
+        }
         let shape = CircleShape {
             m: f.harmonic,
             o,
-            rtz: f.at_probes[0],
+            rtz,
             unit_mass_kg: 1.0,
             max_disp_m,
         };

@@ -304,14 +304,8 @@ impl System {
         let ring_body = RingBody::from_raw(map, raw.ring.as_ref(), gears.as_ref())?
             .with_fe(map, &ring, &material, cache)?;
         structure_supports(&raw, &ring_body, ring.stiffness_scale, &mut lumped);
-        let ring_input = RingInput::new(
-            &ring,
-            &ring_body,
-            gears.as_ref(),
-            &material,
-            lumped.ring.radius,
-            &name,
-        );
+        let ring_input =
+            RingInput::new(&ring, &ring_body, gears.as_ref(), &material, &lumped, &name);
         let ring_model = ring::load(&ring_input, read)?;
         warnings.extend(check::plausibility(&suspects(
             &operating,
@@ -380,7 +374,7 @@ impl System {
             &self.ring_body,
             self.gears.as_ref(),
             &self.material,
-            self.lumped.ring.radius,
+            &self.lumped,
             &self.name,
         )
     }

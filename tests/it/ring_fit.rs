@@ -3,7 +3,7 @@
 
 use gearsweep::model::lumped::Dofs;
 use gearsweep::model::reference::published;
-use gearsweep::model::ring::{Orientation, fe_inputs};
+use gearsweep::model::ring::{Orientation, fe_inputs, mesh_surface};
 use gearsweep::model::ring_fe::{FeOptions, RingFeCache, statics};
 use gearsweep::model::ring_fit::{compare, targets};
 use gearsweep::model::system::System;
@@ -215,16 +215,17 @@ fn equations(s: &System) -> Dynamics {
 /// The m = 0 torsional split (docs/RING.md §7.3). The modal ring's body rests on the static
 /// torsional stiffness less the coupled torsion modes' compliance, taken from the FE with the
 /// static solution's surface averages: support plus modes is the static compliance to 1e-9.
-/// Under the rated torque the torsion modes now carry their share of the static twist the
-/// ring meshes see (the body's u_r plus Σ G_k q_k at the static equilibrium; the code that
-/// coupled no m = 0 twist had them carry none), and that twist is the one the parameters give:
-/// (1/k_u,modal + Σ G_k²/(M_k ω_k²)) k_u,rigid times the rigid ring's, to 1e-3 (the static
-/// equilibrium's other couplings: the N = 3 meshes' net force on the translations). That
-/// ratio is not 1: a mode enters the meshes with its tangential amplitude at the mesh point
-/// (mid-width of the inner surface R) and lever cos α_r, the support with the surface
-/// average and the lumped base radius r_b, so the modes' part is (R cos α_r / r_b)²
-/// (V_probe / V̄)² of what the support gave up; both factors are printed and their product
-/// bounded by 1.1 (measured 1.067).
+/// Under the rated torque the torsion modes carry their share of the static twist the ring
+/// meshes see (the body's u_r plus Σ G_k q_k at the static equilibrium; the code that coupled
+/// no m = 0 twist had them carry none). A torsion mode enters the meshes with the tangential
+/// amplitude a rigid tooth on the twisting body carries to its pitch point, V̄ R_pitch / R, so
+/// cos α_r T = r_b θ is the lumped ring's u and the modes hold on u exactly what the support
+/// gave up: the parameters' static compliance on u, 1/k_u,modal + Σ G_k²/(M_k ω_k²), is the
+/// rigid ring's 1/k_u to 1e-9 (round-off of two subtractions), and the static twist at the
+/// meshes is the rigid ring's to 1e-3 (the static equilibrium's other couplings: the N = 3
+/// meshes' net force on the translations). The code that took T at the mesh point (mid-width
+/// of the inner surface R) with lever cos α_r gave 1.0674 (the factors (R cos α_r / r_b)² =
+/// 1.0565 and (V_probe / V̄)² = 1.0106, both printed).
 #[test]
 fn fitted_ring_twist_at_the_meshes_is_split_between_support_and_torsion_modes() {
     let modal = ("ring.model", "\"modal\"");
@@ -233,11 +234,7 @@ fn fitted_ring_twist_at_the_meshes_is_split_between_support_and_torsion_modes() 
     let (k, held) = (body.support.unwrap(), body.modal_support.unwrap());
     let st = body.structure.as_ref().unwrap();
     let (elastic, _) = fe_inputs(st, flex.material());
-    let surface = statics::Surface {
-        r_m: st.mesh_point.r_m,
-        z_min_m: 0.0,
-        z_max_m: st.rim_width_m,
-    };
+    let surface = mesh_surface(st);
     let fe = body.fe_modes.as_ref().unwrap();
     let coupled: Vec<_> = fe.modes.iter().filter(|f| f.freq_hz <= 3000.0).collect();
     let opts = FeOptions::default();
@@ -283,7 +280,7 @@ fn fitted_ring_twist_at_the_meshes_is_split_between_support_and_torsion_modes() 
         })
         .sum();
     let ratio = (1.0 / flex.lumped().ku_ring + c_modes) * ku_rigid;
-    // The two factors of the modes' part (one torsion mode).
+    // The two factors the mesh-point lever had (one torsion mode).
     let f = coupled
         .iter()
         .find(|f| f.family == gearsweep::model::ring_fe::Family::Torsional)
@@ -292,26 +289,25 @@ fn fitted_ring_twist_at_the_meshes_is_split_between_support_and_torsion_modes() 
         (fe_c(&[f]) * (2.0 * std::f64::consts::PI * f.freq_hz * surface.r_m).powi(2)).sqrt();
     let lever = (surface.r_m * r.cos_ar / r_b).powi(2);
     let point = (f.at_probes[0][1] / v_bar).powi(2);
+    let twist_ratio = twist_flex / twist_rigid;
     eprintln!(
         "k_θ {:.6e} N·m/rad, modal {:.6e}; torsion share {share:.5}; twist rigid \
          {twist_rigid:.6e} m, modal {twist_flex:.6e} m (modes {twist_modes:.6e}); ratio \
-         {:.6} (parameters {ratio:.6}); lever² {lever:.5}, (V_probe/V̄)² {point:.5}",
+         {twist_ratio:.12} (−1: {:.3e}; parameters {ratio:.12}); mesh-point lever² {lever:.5}, \
+         (V_probe/V̄)² {point:.5}",
         k.torsional_n_m_per_rad,
         held.torsional_n_m_per_rad,
-        twist_flex / twist_rigid
+        twist_ratio - 1.0,
     );
     assert!(share > 0.1 && share < 1.0, "{share}");
     assert!(
         twist_modes / twist_flex > 0.5 * share,
         "{twist_modes} of {twist_flex}"
     );
+    assert!(rel(c_modes, c * r_b * r_b) < 1e-9, "{c_modes}");
+    assert!(rel(ratio, 1.0) < 1e-9, "{ratio}");
     assert!(
-        rel(twist_flex / twist_rigid, ratio) < 1e-3,
+        rel(twist_ratio, 1.0) < 1e-3,
         "{twist_flex} vs {twist_rigid}"
     );
-    assert!(
-        rel(c_modes, lever * point * c * r_b * r_b) < 1e-6,
-        "{c_modes}"
-    );
-    assert!(ratio > 1.0 && ratio < 1.1, "{ratio}");
 }

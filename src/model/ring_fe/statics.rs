@@ -27,6 +27,10 @@
 //! 1/k_θ = Σ_k V̄_k² / (ω_k² R²) (rad/(N·m)). The modes a run couples hold the part of that sum
 //! over them ([`modal_torsional_compliance`]); the body's support carries the rest
 //! ([`SupportStiffness::less_torsional_compliance`]), so support plus modes is 1/k_θ exactly.
+//! A coupled torsion mode twists the surface by θ_k = V̄_k / R per unit modal coordinate
+//! ([`torsion_surface_tangential`] gives V̄_k), so it must reach the meshes with that twist on
+//! the lumped coordinate u = r_l θ for the two parts to add up on u (`model::ring`,
+//! `torsion_pitch_tangential`).
 
 use super::assemble::{self, Set};
 use super::element;
@@ -95,6 +99,56 @@ pub fn modal_radial_compliance<'a>(modes: impl IntoIterator<Item = &'a FeMode>) 
         .sum()
 }
 
+/// Whether `f` is an elastic m = 0 torsion mode (the clamped torsional set's modes).
+fn is_torsion(f: &FeMode) -> bool {
+    f.harmonic == 0
+        && f.family == Family::Torsional
+        && f.class != ModeClass::RigidBody
+        && f.freq_hz > 0.0
+}
+
+/// The nodal weights of `surface` on the mesh of `section` that `opts` asks for.
+fn weights_on(
+    section: &Section,
+    mat: &Elastic,
+    opts: &FeOptions,
+    surface: &Surface,
+) -> Result<Vec<(usize, f64)>, RingFeError> {
+    let mesh = checked_mesh(section, mat, opts)?;
+    surface_weights(&mesh, surface).ok_or(RingFeError::ProbeOutside {
+        index: 0,
+        r_m: surface.r_m,
+        z_m: 0.5 * (surface.z_min_m + surface.z_max_m),
+    })
+}
+
+/// V̄ = Σ w_l V_l of the shape of `f` on the weights `weights`, m/√kg.
+fn surface_v(weights: &[(usize, f64)], f: &FeMode) -> f64 {
+    weights
+        .iter()
+        .filter_map(|&(node, w)| f.shape.get(node).map(|u| w * u[1]))
+        .sum()
+}
+
+/// The surface average V̄_k = Σ w_l V_l,k (m/√kg) over `surface` of the tangential amplitude of
+/// each m = 0 torsion mode among `modes` (unit modal mass; FE modes of `section` on the mesh
+/// `opts` asks for), the same weights as [`support_stiffness`]; `None` for every other mode.
+/// The body under such a mode twists by θ = V̄_k / R per unit modal coordinate (the rotation
+/// work-conjugate to a moment spread uniformly over the surface).
+pub fn torsion_surface_tangential(
+    section: &Section,
+    mat: &Elastic,
+    opts: &FeOptions,
+    surface: &Surface,
+    modes: &[FeMode],
+) -> Result<Vec<Option<f64>>, RingFeError> {
+    let weights = weights_on(section, mat, opts, surface)?;
+    Ok(modes
+        .iter()
+        .map(|f| is_torsion(f).then(|| surface_v(&weights, f)))
+        .collect())
+}
+
 /// The quasi-static torsional compliance, rad/(N·m), that the m = 0 torsion modes among `modes`
 /// (FE modes of `section` on the mesh `opts` asks for) add for a moment spread uniformly over
 /// `surface` (module docs): Σ V̄_k² / (ω_k² R²), V̄_k = Σ w_l V_l,k the surface average of the
@@ -106,22 +160,13 @@ pub fn modal_torsional_compliance<'a>(
     surface: &Surface,
     modes: impl IntoIterator<Item = &'a FeMode>,
 ) -> Result<f64, RingFeError> {
-    let mesh = checked_mesh(section, mat, opts)?;
-    let weights = surface_weights(&mesh, surface).ok_or(RingFeError::ProbeOutside {
-        index: 0,
-        r_m: surface.r_m,
-        z_m: 0.5 * (surface.z_min_m + surface.z_max_m),
-    })?;
+    let weights = weights_on(section, mat, opts, surface)?;
     let r = surface.r_m;
     let sum = modes
         .into_iter()
-        .filter(|f| f.harmonic == 0 && f.family == Family::Torsional)
-        .filter(|f| f.class != ModeClass::RigidBody && f.freq_hz > 0.0)
+        .filter(|f| is_torsion(f))
         .map(|f| {
-            let v: f64 = weights
-                .iter()
-                .filter_map(|&(node, w)| f.shape.get(node).map(|u| w * u[1]))
-                .sum();
+            let v = surface_v(&weights, f);
             let omega = 2.0 * std::f64::consts::PI * f.freq_hz;
             v * v / (omega * omega * r * r)
         })

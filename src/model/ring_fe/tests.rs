@@ -590,7 +590,8 @@ fn static_support_stiffness_of_a_clamped_tube_is_the_cantilevers() {
 /// expansion over all its modes (statics module docs): on a tube small enough for the dense
 /// eigensolver to return every mode of both m = 0 sets (2 × 5 elements), Σ V̄_k²/(ω_k² R²) of
 /// the surface averages equals 1/k_θ of the static solution to 1e-9 (round-off of some 50
-/// eigenpairs). The
+/// eigenpairs), whether summed by `modal_torsional_compliance` or from the per-mode averages of
+/// `torsion_surface_tangential` (`None` for every mode but the torsion modes). The
 /// lowest torsion mode alone holds part of it; the support less that part plus the part is
 /// 1/k_θ again (1e-12), and a part as large as 1/k_θ is refused.
 #[test]
@@ -624,6 +625,24 @@ fn torsion_modes_sum_to_the_static_torsional_compliance() {
         statics::modal_torsional_compliance(&s, &STEEL, &opts, &surface, fe.modes.iter()).unwrap();
     let c_static = 1.0 / k.torsional_n_m_per_rad;
     assert!((all / c_static - 1.0).abs() < 1e-9, "{all} vs {c_static}");
+    // The per-mode surface averages are the same V̄_k: Some for the torsion modes only, and
+    // their modal sum is 1/k_θ again.
+    let v_bar =
+        statics::torsion_surface_tangential(&s, &STEEL, &opts, &surface, &fe.modes).unwrap();
+    let from_v: f64 = fe
+        .modes
+        .iter()
+        .zip(&v_bar)
+        .map(|(f, v)| {
+            assert_eq!(v.is_some(), f.family == Family::Torsional, "{:?}", f.family);
+            let w = 2.0 * PI * f.freq_hz * ri;
+            v.map_or(0.0, |v| v * v / (w * w))
+        })
+        .sum();
+    assert!(
+        (from_v / c_static - 1.0).abs() < 1e-9,
+        "{from_v} vs {c_static}"
+    );
     let lowest = torsion
         .iter()
         .copied()
