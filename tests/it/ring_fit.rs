@@ -221,9 +221,10 @@ fn equations(s: &System) -> Dynamics {
 /// amplitude a rigid tooth on the twisting body carries to its pitch point, V̄ R_pitch / R, so
 /// cos α_r T = r_b θ is the lumped ring's u and the modes hold on u exactly what the support
 /// gave up: the parameters' static compliance on u, 1/k_u,modal + Σ G_k²/(M_k ω_k²), is the
-/// rigid ring's 1/k_u to 1e-9 (round-off of two subtractions), and the static twist at the
-/// meshes is the rigid ring's to 1e-3 (the static equilibrium's other couplings: the N = 3
-/// meshes' net force on the translations). The code that took T at the mesh point (mid-width
+/// rigid ring's 1/k_u to 1e-9 (round-off of two subtractions), and so is the static twist at
+/// the meshes (measured 1.0e-14: the N = 3 equally spaced meshes put no net force on the
+/// translations, so nothing else loads the twist; 1e-9 leaves room for the static solve's
+/// round-off). The code that took T at the mesh point (mid-width
 /// of the inner surface R) with lever cos α_r gave 1.0674 (the factors (R cos α_r / r_b)² =
 /// 1.0565 and (V_probe / V̄)² = 1.0106, both printed).
 #[test]
@@ -307,7 +308,7 @@ fn fitted_ring_twist_at_the_meshes_is_split_between_support_and_torsion_modes() 
     assert!(rel(c_modes, c * r_b * r_b) < 1e-9, "{c_modes}");
     assert!(rel(ratio, 1.0) < 1e-9, "{ratio}");
     assert!(
-        rel(twist_ratio, 1.0) < 1e-3,
+        rel(twist_ratio, 1.0) < 1e-9,
         "{twist_flex} vs {twist_rigid}"
     );
 }
