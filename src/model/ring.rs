@@ -15,7 +15,11 @@
 //!
 //! and for m = 0 the uniform w = R, v = T. For an inextensible thin ring T = −R/m
 //! (v' = −w). The modal mass is the generalised mass of that shape (kinetic energy
-//! ½ M q̇²), i.e. normalised to unit radial amplitude R = 1 at the mesh radius.
+//! ½ M q̇²), i.e. normalised to unit radial amplitude R = 1 at the mesh radius (a structure's
+//! mode to the larger of |R| and |T| = 1, [`scaled_mode`]). A structure's m = 0 torsion mode
+//! (R = 0) gives T at the operating pitch radius instead, the twist of the mesh surface carried
+//! there by a rigid tooth ([`torsion_pitch_tangential`]): T = 1 and M the generalised mass at
+//! unit tangential amplitude at the pitch point.
 
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -106,7 +110,9 @@ pub struct RingMode {
     pub frequency_hz: f64,
     /// Modal damping ratio (0 ≤ ζ < 1).
     pub damping_ratio: f64,
-    /// Modal mass (kg) of the shape with unit radial amplitude at the mesh radius.
+    /// Modal mass (kg) of the shape with unit radial amplitude at the mesh radius (unit
+    /// tangential amplitude at the pitch point for a structure's m = 0 torsion mode; module
+    /// docs).
     pub modal_mass: f64,
     /// Circumferential order m (nodal diameters); 0 for nodal-circle and breathing modes.
     pub order: u32,
