@@ -744,6 +744,10 @@ fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
         let lost = open.clone().filter(|p| p.contact_loss_max > 0.0).count();
         (lost, open.count())
     });
+    let (linear_found, linear) = count(&|v| {
+        let linear = v.predictions.iter().filter(|p| p.contact_loss_max == 0.0);
+        (linear.clone().filter(|p| p.found).count(), linear.count())
+    });
     let (unforecast, lost) = count(&|v| {
         let lost = v.predictions.iter().filter(|p| p.contact_loss_max > 0.0);
         let closed = lost
@@ -757,7 +761,8 @@ fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
          peaks. Of the {missed} missed predictions, {missed_nonlinear} have contact loss in \
          their window. The target is every row. These rows measure this code's prediction \
          against its own simulation (no published value), so they are not counted among the \
-         checks.\n\n\
+         checks. In the linear regime (no contact loss in the window) {linear_found} of \
+         {linear} predictions are found.\n\n\
          Contact loss forecast: of the {forecast} predictions whose opening is ≥ 1, {opened} \
          lose contact in the simulation; of the {lost} that lose contact, {unforecast} have an \
          opening below 1 (the linear response leaves out the stiffness fluctuation acting on the \
