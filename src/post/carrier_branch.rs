@@ -33,10 +33,10 @@ use std::rc::Rc;
 use crate::model::lumped::LumpedModel;
 use crate::model::system::System;
 use crate::solve::coupled::{CarrierShape, carrier_shapes};
-use crate::solve::dynamics::{Dynamics, SolveError};
+use crate::solve::dynamics::Dynamics;
 use crate::solve::mean_modes::MeanModes;
 use crate::solve::modal::RIGID_BODY_HZ;
-use crate::solve::modal_forces::{ComplexVector, excitation_vectors};
+use crate::solve::modal_forces::{ComplexVector, Excitation, excitation_vectors};
 
 /// Sun-speed step of the shared grid of carrier-frame solutions (rpm). At the paper set's
 /// highest ring order m = 7 a step moves each member of a twin pair by m Δf_c ≈ 1.3 Hz
@@ -103,19 +103,19 @@ pub struct CarrierSpeed<'a> {
 type Basis = Vec<Vec<(f64, f64)>>;
 
 impl<'a> CarrierSpeed<'a> {
-    /// The branch data of `d` (modes `modes`, harmonics 1..=`harmonics`), `mesh_per_rpm` the mesh
+    /// The branch data of `d` (modes `modes`, mesh excitation `exc`), `mesh_per_rpm` the mesh
     /// frequency per sun rpm (Hz/rpm).
     pub fn new(
         sys: &System,
         d: &'a Dynamics,
         modes: &'a MeanModes,
-        harmonics: u32,
+        exc: &Excitation,
         mesh_per_rpm: f64,
-    ) -> Result<Self, SolveError> {
+    ) -> Self {
         let k = sys.kinematics();
         let gyroscopic = sys.solver().gyroscopic;
         let omega = k.map_or(0.0, |k| k.omega_carrier);
-        Ok(Self {
+        Self {
             d,
             modes,
             lumped: LumpedModel::new(sys),
@@ -123,9 +123,9 @@ impl<'a> CarrierSpeed<'a> {
             omega_built: if gyroscopic { omega } else { 0.0 },
             omega_per_rpm: omega / sys.operating().sun_speed_rpm,
             mesh_per_rpm,
-            forces: excitation_vectors(d, modes, harmonics)?,
+            forces: excitation_vectors(d, exc),
             solved: RefCell::new(HashMap::new()),
-        })
+        }
     }
 
     /// The carrier-frame eigenpairs at sun speed `rpm`, solved once.
@@ -395,9 +395,10 @@ mod tests {
         let modes = MeanModes::of(&d).unwrap();
         let k = sys.kinematics().unwrap();
         let per_rpm = k.f_mesh / k.f_sun / 60.0;
-        let c = CarrierSpeed::new(&sys, &d, &modes, 1, per_rpm).unwrap();
+        let exc = Excitation::new(&d, &modes, 1).unwrap();
+        let c = CarrierSpeed::new(&sys, &d, &modes, &exc, per_rpm);
         let mode = 29;
-        let f = modal_forces(&d, &modes, 1).unwrap();
+        let f = modal_forces(&d, &modes, &exc);
         let row = f.iter().find(|f| f.mode == mode).unwrap();
         assert_eq!(row.multiplicity, 1);
         let rpm = row.frequency_hz / per_rpm;

@@ -113,7 +113,8 @@ pub fn harmonic_response(sys: &System, caches: &Caches) -> Result<HarmonicCheck,
         ..
     } = solve(sys, caches)?;
     let modes = crate::solve::mean_modes::MeanModes::of(&d).map_err(RunError::from)?;
-    let lin = crate::solve::modal_forces::mesh_response(&d, &modes, d.f_mesh(), 1)
+    let exc = crate::solve::modal_forces::Excitation::new(&d, &modes, 1).map_err(RunError::from)?;
+    let lin = crate::solve::modal_forces::mesh_response(&d, &modes, &exc, d.f_mesh())
         .map_err(RunError::from)?;
     let (dr, di) = lin.amplitude_m[0][0];
     let m0 = &d.meshes()[0];

@@ -25,7 +25,7 @@ use crate::solve::dynamics::SolveError;
 use crate::solve::inputs::Caches;
 use crate::solve::mean_modes::MeanModes;
 use crate::solve::modal::ModeClass;
-use crate::solve::modal_forces::{mesh_response, modal_forces};
+use crate::solve::modal_forces::{Excitation, mesh_response, modal_forces};
 
 /// A resonance whose predicted response is at least this share of the map's largest is
 /// significant; the rest are listed as negligible.
@@ -103,14 +103,15 @@ impl ForcedMap {
         let d = crate::solve::run::equations(sys, caches)?;
         let modes = MeanModes::of(&d)?;
         let coupled = coupled::analyse(&d)?;
-        let forces = modal_forces(&d, &modes, harmonics)?;
+        let exc = Excitation::new(&d, &modes, harmonics)?;
+        let forces = modal_forces(&d, &modes, &exc);
         let fmax = forces.iter().map(|f| f.force).fold(0.0, f64::max);
         let rmax = forces.iter().map(|f| f.response_m).fold(0.0, f64::max);
         let share = |x: f64, m: f64| if m > 0.0 { x / m } else { 0.0 };
         let k = sys.kinematics();
         // n_sun where l f_mesh = f: f_mesh ∝ n_sun.
         let per_rpm = k.map_or(f64::NAN, |k| k.f_mesh / k.f_sun / 60.0);
-        let carrier = CarrierSpeed::new(sys, &d, &modes, harmonics, per_rpm)?;
+        let carrier = CarrierSpeed::new(sys, &d, &modes, &exc, per_rpm);
         let mut rows: Vec<ForcedRow> = forces
             .iter()
             .filter(|f| f.force > 1e-9 * fmax)
@@ -124,8 +125,8 @@ impl ForcedMap {
                 } else {
                     rpm
                 };
-                let opening = mesh_response(&d, &modes, per_rpm * at, harmonics)
-                    .map_or(f64::NAN, |r| r.opening());
+                let opening =
+                    mesh_response(&d, &modes, &exc, per_rpm * at).map_or(f64::NAN, |r| r.opening());
                 ForcedRow {
                     sun_speed_rpm: rpm,
                     carrier_speed_rpm: predicted,

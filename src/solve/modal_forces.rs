@@ -82,10 +82,11 @@ fn amplitude(x: &[f64], l: u32) -> (f64, f64) {
 /// A complex vector as its real and imaginary parts.
 pub type ComplexVector = (Vec<f64>, Vec<f64>);
 
-/// Samples per mesh cycle and per harmonic when a constant table carries a mesh error.
+/// Samples per mesh cycle and per harmonic of a constant (one-sample) table.
 const SAMPLES_PER_HARMONIC: usize = 64;
 
 /// One mesh's excitation, in the amplitudes of [`amplitude`] per harmonic l = 1..=L.
+#[derive(Debug, Clone, PartialEq)]
 struct MeshPhasors {
     /// Full gradient g_j at t = 0 (rigid bodies and ring modes).
     g: Vec<(usize, f64)>,
@@ -124,7 +125,32 @@ fn cycle_samples(d: &Dynamics, j: usize, harmonics: u32) -> (Vec<f64>, Vec<f64>)
         .unzip()
 }
 
-/// Every mesh's excitation about the static equilibrium x̄ at mean stiffness (K̄ x̄ = f_ext).
+/// Every mesh's excitation about the static equilibrium x̄ at mean stiffness (K̄ x̄ = f_ext),
+/// harmonics l = 1..=L: computed once per system ([`Excitation::new`]) and shared by the modal
+/// forces, the frequency-domain responses at any speed and the carrier-frame branch ranking.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Excitation {
+    meshes: Vec<MeshPhasors>,
+    harmonics: u32,
+}
+
+impl Excitation {
+    /// The excitation of `d` about its static equilibrium at the mean stiffness of `modes`, for
+    /// mesh harmonics 1..=`harmonics`.
+    pub fn new(d: &Dynamics, modes: &MeanModes, harmonics: u32) -> Result<Self, SolveError> {
+        Ok(Self {
+            meshes: mesh_phasors(d, modes, harmonics)?,
+            harmonics,
+        })
+    }
+
+    /// Highest mesh harmonic L.
+    pub fn harmonics(&self) -> u32 {
+        self.harmonics
+    }
+}
+
+/// [`Excitation`]'s per-mesh parts.
 fn mesh_phasors(
     d: &Dynamics,
     modes: &MeanModes,
@@ -178,18 +204,13 @@ fn excitation(ph: &[MeshPhasors], n: usize, l: u32, w: f64) -> ComplexVector {
     (vr, vi)
 }
 
-/// The excitation vectors F_l, l = 1..=`harmonics`, of `d` about its static equilibrium at
-/// mean stiffness ([`excitation`]), each at the circular frequency 2π l f_mesh of the speed `d`
-/// was built for (the frequency enters only through the mesh damper's term on the error).
-pub fn excitation_vectors(
-    d: &Dynamics,
-    modes: &MeanModes,
-    harmonics: u32,
-) -> Result<Vec<ComplexVector>, SolveError> {
-    let ph = mesh_phasors(d, modes, harmonics)?;
-    Ok((1..=harmonics)
-        .map(|l| excitation(&ph, d.n(), l, 2.0 * PI * f64::from(l) * d.f_mesh()))
-        .collect())
+/// The excitation vectors F_l, l = 1..=L, of `exc` ([`excitation`]), each at the circular
+/// frequency 2π l f_mesh of the speed `d` was built for (the frequency enters only through the
+/// mesh damper's term on the error).
+pub fn excitation_vectors(d: &Dynamics, exc: &Excitation) -> Vec<ComplexVector> {
+    (1..=exc.harmonics)
+        .map(|l| excitation(&exc.meshes, d.n(), l, 2.0 * PI * f64::from(l) * d.f_mesh()))
+        .collect()
 }
 
 /// Consecutive modes whose frequencies agree to [`DEGENERATE_REL`]: one degenerate subspace
@@ -220,20 +241,16 @@ fn groups(modes: &MeanModes) -> Vec<std::ops::Range<usize>> {
 /// Modal forces and predicted responses of every elastic mode group of `modes` (rigid-body
 /// modes, f < [`RIGID_BODY_HZ`], and undamped modes left out; a degenerate group counts as
 /// one, with the force |P| = (Σ_k |P_kl|²)^½ of its subspace and the response of the modes'
-/// sum) under mesh harmonics 1..=`harmonics`, in the order mode, then harmonic. The excitation
+/// sum) under the mesh harmonics of `exc`, in the order mode, then harmonic. The excitation
 /// is taken at the resonance, l f_mesh = f_k (its mesh-damping term is frequency dependent).
-pub fn modal_forces(
-    d: &Dynamics,
-    modes: &MeanModes,
-    harmonics: u32,
-) -> Result<Vec<ModalForce>, SolveError> {
+pub fn modal_forces(d: &Dynamics, modes: &MeanModes, exc: &Excitation) -> Vec<ModalForce> {
     let n = d.n();
-    let ph = mesh_phasors(d, modes, harmonics)?;
+    let ph = &exc.meshes;
     let mut out = Vec::new();
     for r in groups(modes) {
         let w_k = 2.0 * PI * modes.natural_hz[r.start];
-        for l in 1..=harmonics {
-            let (vr, vi) = excitation(&ph, n, l, w_k);
+        for l in 1..=exc.harmonics {
+            let (vr, vi) = excitation(ph, n, l, w_k);
             // Complex response u = Σ_k φ_k P_k/(2σ_k ω_k) of the group at resonance.
             let (mut ur, mut ui) = (vec![0.0; n], vec![0.0; n]);
             let mut p2 = 0.0;
@@ -267,7 +284,7 @@ pub fn modal_forces(
             });
         }
     }
-    Ok(out)
+    out
 }
 
 /// The linear steady response of every mesh to the mesh excitation at one speed: the
@@ -314,20 +331,20 @@ impl MeshResponse {
     }
 }
 
-/// [`MeshResponse`] of `d` at mesh frequency `f_mesh_hz` (the matrices of `modes`: mean
-/// stiffness, the gyroscopic terms at the speed `d` was built for).
+/// [`MeshResponse`] of `d` under `exc` at mesh frequency `f_mesh_hz` (the matrices of
+/// `modes`: mean stiffness, the gyroscopic terms at the speed `d` was built for).
 pub fn mesh_response(
     d: &Dynamics,
     modes: &MeanModes,
+    exc: &Excitation,
     f_mesh_hz: f64,
-    harmonics: u32,
 ) -> Result<MeshResponse, SolveError> {
     let n = d.n();
-    let ph = mesh_phasors(d, modes, harmonics)?;
-    let mut amplitude_m = vec![Vec::with_capacity(harmonics as usize); ph.len()];
-    for l in 1..=harmonics {
+    let ph = &exc.meshes;
+    let mut amplitude_m = vec![Vec::with_capacity(exc.harmonics as usize); ph.len()];
+    for l in 1..=exc.harmonics {
         let w = 2.0 * PI * f64::from(l) * f_mesh_hz;
-        let (fr, fi) = excitation(&ph, n, l, w);
+        let (fr, fi) = excitation(ph, n, l, w);
         let x = solve_harmonic(d, modes, w, &fr, &fi)?;
         for (m, out) in ph.iter().zip(&mut amplitude_m) {
             let (er, ei) = m.error[(l - 1) as usize];
@@ -392,14 +409,14 @@ mod tests {
         let d = crate::solve::run::equations(&sys, &Caches::new()).unwrap();
         let modes = MeanModes::of(&d).unwrap();
         let n = d.n();
-        let ph = mesh_phasors(&d, &modes, 2).unwrap();
-        let mut forces = modal_forces(&d, &modes, 2).unwrap();
+        let exc = Excitation::new(&d, &modes, 2).unwrap();
+        let mut forces = modal_forces(&d, &modes, &exc);
         forces.retain(|f| f.multiplicity == 1);
         forces.sort_by(|a, b| b.response_m.total_cmp(&a.response_m));
         let mut devs = Vec::new();
         for f in forces.iter().take(12) {
             let w = 2.0 * PI * f.frequency_hz;
-            let (fr, fi) = excitation(&ph, n, f.harmonic, w);
+            let (fr, fi) = excitation(&exc.meshes, n, f.harmonic, w);
             let x = solve_harmonic(&d, &modes, w, &fr, &fi).unwrap();
             let phi = &modes.shapes[f.mode];
             let proj =
