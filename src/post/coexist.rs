@@ -37,7 +37,7 @@ use serde::Serialize;
 
 use crate::model::system::System;
 use crate::post::orbit::{self, Orbit, OrbitKind, OrbitOptions};
-use crate::post::record::{METRIC_COLUMNS, OutputOptions, RunOutput, Value};
+use crate::post::record::{OutputOptions, RunOutput};
 use crate::post::run::{RunError, reduce};
 use crate::solve::integrate;
 use crate::solve::run::{Caches, Handover, Solved, prepare, prepare_from};
@@ -52,7 +52,7 @@ pub const PERTURBATION_JITTER: f64 = 0.25;
 /// Poincaré samples of one periodic orbit agree within this share of the deflection scale
 /// (the orbit classifier's default repetition tolerance, for the same reason: an unfinished
 /// transient at the solver's default decay of 1e-3 still reads as the same orbit).
-pub const SAME_ORBIT_REL_TOL: f64 = 1e-2;
+pub const SAME_ORBIT_REL_TOL: f64 = crate::post::orbit::DEFAULT_REL_TOL;
 
 /// Means and standard deviations of one aperiodic attractor's Poincaré samples agree within
 /// this share of the deflection scale (statistics over a finite window scatter more than the
@@ -301,12 +301,7 @@ fn same_orbit(a: &Reached, b: &Reached) -> bool {
 
 /// A metric of a run's output by its runs-table column name, as a float.
 fn metric(out: &RunOutput, name: &str) -> Option<f64> {
-    let i = METRIC_COLUMNS.iter().position(|c| c.name == name)?;
-    match out.metrics.get(i)? {
-        Value::F64(x) if x.is_finite() => Some(*x),
-        Value::I64(x) => Some(*x as f64),
-        _ => None,
-    }
+    Some(out.f64(name)).filter(|x| x.is_finite())
 }
 
 fn group(reached: &[Reached], members: &[usize]) -> OrbitGroup {

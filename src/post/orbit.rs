@@ -56,10 +56,13 @@ pub struct OrbitOptions {
     pub max_period: usize,
 }
 
+/// [`OrbitOptions::rel_tol`]'s default (its doc says why).
+pub const DEFAULT_REL_TOL: f64 = 1e-2;
+
 impl Default for OrbitOptions {
     fn default() -> Self {
         Self {
-            rel_tol: 1e-2,
+            rel_tol: DEFAULT_REL_TOL,
             max_period: 8,
         }
     }

@@ -58,12 +58,12 @@ fn ray(p: &Predictions, k: f64, x1: f64, y1: f64, src: &str) -> Vec<Pt> {
 }
 
 /// One panel per group with predictions (planet count and other axes), with the group's
-/// carrier-frame Campbell data when it has them (`carriers[i]` for `groups[i]`). `x_max` is the
-/// largest sun speed of the dataset.
+/// carrier-frame Campbell data when it has them (`carriers[i]` for `groups[i]`). `x_end` is the
+/// panels' upper sun speed (rpm), the one the carrier data were computed to.
 pub fn figure(
     groups: &[PanelGroup],
     carriers: &[Option<CarrierCampbell>],
-    x_max: f64,
+    x_end: f64,
 ) -> Option<Figure> {
     let mut panels = Vec::new();
     let mut seen: Vec<String> = Vec::new();
@@ -74,7 +74,7 @@ pub fn figure(
         }
         seen.push(g.title.clone());
         let c = carriers.get(i).and_then(Option::as_ref);
-        panels.push(panel(&g.title, p, c, x_max.max(1000.0)));
+        panels.push(panel(&g.title, p, c, x_end));
     }
     if panels.is_empty() {
         return None;

@@ -344,8 +344,10 @@ fn campbell_section(
             cgroups.push(g.clone());
         }
     }
-    let carriers = carrier_data(&cgroups, plan, x_max.max(1000.0), &mut sc.notes);
-    match campbell::figure(&cgroups, &carriers, x_max) {
+    // The panels' speed range, which the carrier-frame branches must cover.
+    let x_end = x_max.max(1000.0);
+    let carriers = carrier_data(&cgroups, plan, x_end, &mut sc.notes);
+    match campbell::figure(&cgroups, &carriers, x_end) {
         Some(f) => sc.emit(vec![f], figures),
         None => sc
             .notes

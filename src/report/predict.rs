@@ -86,15 +86,22 @@ pub fn files_reader(plan: &Plan) -> impl Fn(&str) -> Result<String, String> + '_
     }
 }
 
-/// The plan's base system with `sets` (key path, value) applied, validated, files attached.
+/// The plan's base system with `sets` (key path, value) applied, validated, files attached;
+/// its ring structure analysed through the plan's cache (one FE analysis per distinct ring
+/// structure for all the figures of a report, as for a sweep's runs).
 pub fn system_with(plan: &Plan, sets: &[(String, toml::Value)]) -> Result<System, String> {
     let mut t = plan.base().clone();
     for (k, v) in sets {
         keypath::set(&mut t, k, v.clone()).map_err(|e| format!("{k}: {e}"))?;
     }
     let raw = raw_from_table(&t).map_err(|(k, r)| format!("{k}: {r}"))?;
-    System::from_raw(raw, &SourceMap::new("report", ""), &files_reader(plan))
-        .map_err(|e| e.to_string())
+    System::from_raw_cached(
+        raw,
+        &SourceMap::new("report", ""),
+        &files_reader(plan),
+        plan.ring_cache(),
+    )
+    .map_err(|e| e.to_string())
 }
 
 /// Everything the model predicts for one system (one panel of the report).

@@ -16,8 +16,6 @@ use std::f64::consts::PI;
 pub struct Band {
     /// Order.
     pub n: usize,
-    /// Half-bandwidth: the largest i − `first[i]`.
-    pub bw: usize,
     /// First stored column of each row.
     first: Vec<usize>,
     /// Offset of each row's first entry in `data` (n + 1 entries).
@@ -28,6 +26,7 @@ pub struct Band {
 
 impl Band {
     /// Zero matrix of order `n`, half-bandwidth `bw` (every row as wide as the band allows).
+    #[cfg(test)]
     pub fn zeros(n: usize, bw: usize) -> Self {
         Self::with_profile((0..n).map(|i| i.saturating_sub(bw)).collect())
     }
@@ -37,15 +36,12 @@ impl Band {
         let n = first.len();
         let mut start = Vec::with_capacity(n + 1);
         start.push(0);
-        let mut bw = 0;
         for (i, &f) in first.iter().enumerate() {
-            bw = bw.max(i - f);
             start.push(start[i] + i - f + 1);
         }
         let len = start[n];
         Self {
             n,
-            bw,
             first,
             start,
             data: vec![0.0; len],

@@ -150,12 +150,12 @@ impl<'a> Basis<'a> {
     /// nothing is appended once the basis spans the space.
     fn push(&mut self, w: Vec<f64>) -> (Vec<f64>, f64) {
         let n = self.m.n;
-        let (mut coef, mut first) = (vec![0.0; self.q.len()], None);
+        let mut coef = vec![0.0; self.q.len()];
         let mut w = w;
+        if self.q.len() >= n {
+            return (coef, 0.0);
+        }
         for attempt in 0..4 {
-            if self.q.len() >= n {
-                break;
-            }
             let mut mw = vec![0.0; n];
             self.m.mul(&w, &mut mw);
             let norm0 = dot(&w, &mw).max(0.0).sqrt();
@@ -169,8 +169,7 @@ impl<'a> Basis<'a> {
                 }
             }
             let norm = dot(&w, &mw).max(0.0).sqrt();
-            if first.is_none() {
-                first = Some(norm);
+            if attempt == 0 {
                 coef = c;
             }
             if norm > 1e-10 * norm0 && norm.is_finite() {

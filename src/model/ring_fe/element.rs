@@ -158,25 +158,12 @@ pub fn forms(e: &Rect, d: &SMatrix<f64, 6, 6>, density_kg_m3: f64) -> Forms {
 }
 
 /// Stiffness ∫∫ Bᵀ D B r dr dz and scalar mass ∫∫ ρ N Nᵀ r dr dz of `e` for harmonic `m`
-/// (3 × 3 Gauss; without the circumferential factor c_m), from its [`Forms`].
+/// (3 × 3 Gauss; without the circumferential factor c_m), from its [`Forms`] (the tests'
+/// element-level oracle; assembly sums the forms directly).
+#[cfg(test)]
 pub fn matrices(e: &Rect, m: u32, d: &SMatrix<f64, 6, 6>, density_kg_m3: f64) -> (ElemK, ElemM) {
     let f = forms(e, d, density_kg_m3);
     (f.k(m), f.mass)
-}
-
-/// Scalar mass ∫∫ ρ N Nᵀ r dr dz of `e` alone (3 × 3 Gauss; without c_m).
-pub fn mass(e: &Rect, density_kg_m3: f64) -> ElemM {
-    let det = 0.25 * (e.r1 - e.r0) * (e.z1 - e.z0);
-    let mut mass = ElemM::zeros();
-    for (gx, wx) in GAUSS_X.iter().zip(GAUSS_W) {
-        for (gy, wy) in GAUSS_X.iter().zip(GAUSS_W) {
-            let n = shape(e, *gx, *gy);
-            let r = 0.5 * (e.r0 + e.r1) + 0.5 * gx * (e.r1 - e.r0);
-            let nv = SVector::<f64, NODES>::from_fn(|i, _| n[i][0]);
-            mass += nv * nv.transpose() * (wx * wy * det * r * density_kg_m3);
-        }
-    }
-    mass
 }
 
 #[cfg(test)]

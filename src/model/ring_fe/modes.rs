@@ -216,7 +216,7 @@ pub fn solve_all(
             for (rank, (lam, v)) in lambdas.into_iter().zip(vecs).enumerate() {
                 let ctx = Ctx {
                     mesh,
-                    mat,
+                    forms: &forms,
                     m,
                     set,
                     located: &located,
@@ -249,7 +249,8 @@ pub fn solve_all(
 /// What one eigenproblem's modes share.
 struct Ctx<'a> {
     mesh: &'a Mesh,
-    mat: &'a Elastic,
+    /// Element forms of `mesh` (their mass matrices give the energy split).
+    forms: &'a [element::Forms],
     m: u32,
     set: Set,
     located: &'a [(usize, f64, f64)],
@@ -311,8 +312,8 @@ impl Ctx<'_> {
     fn energy(&self, shape: &[[f64; 3]]) -> [f64; 3] {
         let mut e = [0.0; 3];
         let c = assemble::c_m(self.m);
-        for (rect, nodes) in &self.mesh.elements {
-            let me = element::mass(rect, self.mat.density_kg_m3);
+        for ((_, nodes), f) in self.mesh.elements.iter().zip(self.forms) {
+            let me = &f.mass;
             for (comp, ec) in e.iter_mut().enumerate() {
                 let u = nalgebra::SVector::<f64, NODES>::from_fn(|i, _| shape[nodes[i]][comp]);
                 *ec += c * (u.transpose() * me * u)[(0, 0)];

@@ -230,19 +230,18 @@ fn surface_weights(mesh: &Mesh, surface: &Surface) -> Option<Vec<(usize, f64)>> 
     })
 }
 
-/// Solve harmonic `m`, set `set` of `mesh` for the loads p_c w_l on component c (U, W, V
-/// order) of every surface node l, and return the weighted averages (Σ w_l U_l, Σ w_l V_l).
+/// Solve harmonic `m`, set `set` of `mesh` (element forms `forms`) for the loads p_c w_l on
+/// component c (U, W, V order) of every surface node l, and return the weighted averages
+/// (Σ w_l U_l, Σ w_l V_l).
 fn solve_at(
     mesh: &Mesh,
-    mat: &Elastic,
+    forms: &[element::Forms],
     (m, set): (u32, Set),
     weights: &[(usize, f64)],
     loads: &[(usize, f64)],
 ) -> Result<(f64, f64), RingFeError> {
     let (map, n) = assemble::dof_map(mesh, set);
-    let d = element::elasticity(mat.youngs_pa, mat.poisson);
-    let forms = assemble::forms(mesh, &d, mat.density_kg_m3);
-    let (mut k, _) = assemble::assemble(mesh, &forms, m, &map, n);
+    let (mut k, _) = assemble::assemble(mesh, forms, m, &map, n);
     let eigen_err = |source| RingFeError::Eigen {
         harmonic: m,
         source,
@@ -287,10 +286,18 @@ pub fn support_stiffness(
             r_m: surface.r_m,
             z_m: 0.5 * (surface.z_min_m + surface.z_max_m),
         })?;
+    let d = element::elasticity(mat.youngs_pa, mat.poisson);
+    let forms = assemble::forms(&mesh, &d, mat.density_kg_m3);
     // Unit force F = 1 N: +1/2 on U (component 0), −1/2 on V (component 2).
-    let (u, v) = solve_at(&mesh, mat, (1, Set::Full), &weights, &[(0, 0.5), (2, -0.5)])?;
+    let (u, v) = solve_at(
+        &mesh,
+        &forms,
+        (1, Set::Full),
+        &weights,
+        &[(0, 0.5), (2, -0.5)],
+    )?;
     let radial_n_per_m = 2.0 / (u - v);
-    let (_, vt) = solve_at(&mesh, mat, (0, Set::Torsional), &weights, &[(2, 1.0)])?;
+    let (_, vt) = solve_at(&mesh, &forms, (0, Set::Torsional), &weights, &[(2, 1.0)])?;
     let r = surface.r_m;
     Ok(SupportStiffness {
         radial_n_per_m,
