@@ -569,10 +569,14 @@ mod tests {
         let a = [(600.0, 1e-5), (800.0, 5e-5), (1000.0, 1e-5)];
         let mut g = group(3, 1.0, &a);
         g.sets.retain(|(k, _)| k == "planets.count");
+        let no_axis = "axis takes two or more values";
         let e = study(&[g.clone(), group(4, 1.0, &a)]).unwrap_err();
-        assert!(e.contains("not a ring design sweep"), "{e}");
+        assert!(e.contains(no_axis), "{e}");
         // One design value only: no design axis either.
         let e = study(&[group(3, 1.0, &a), group(4, 1.0, &a)]).unwrap_err();
-        assert!(e.contains("ring.structure."), "{e}");
+        assert!(e.contains(no_axis), "{e}");
+        // Two values over the sweep, but one per planet count: no design row.
+        let e = study(&[group(3, 1.0, &a), group(4, 2.0, &a)]).unwrap_err();
+        assert!(e.contains("no planet count has two or more values"), "{e}");
     }
 }

@@ -3,7 +3,7 @@
 //! dataset read back with the parquet crate (and the resonance marks against
 //! `gearsweep resonances --json`).
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use arrow::array::{Array, Float64Array, Int64Array, ListArray, RecordBatch, StringArray};
@@ -790,14 +790,39 @@ fn a_dataset_moved_elsewhere_reports_the_same() {
     for name in ["run-rim", "run-mesh-forces", "campbell", "fig12-internal"] {
         assert!(a.contains_key(&format!("{name}.csv")), "{name}.csv missing");
     }
-    // The Campbell diagram's branches are the carrier-frame modes, sampled over speed: one
-    // branch has points at many speeds, and the gyroscopic terms move its frequency.
+    // The Campbell diagram's branches are the carrier-frame modes, sampled over speed: in every
+    // panel branch 1 has a point at each of the CAMPBELL_SPEEDS speeds (the line's points, not
+    // the crossing dots, whose x source is not the axis), and the gyroscopic and rotating-frame
+    // terms move its frequency with speed.
     let campbell = String::from_utf8_lossy(&a["campbell.csv"]).to_string();
-    let branch1: Vec<&str> = campbell
-        .lines()
-        .filter(|l| l.contains("model:carrier-frame:branch-1,"))
-        .collect();
-    assert!(branch1.len() >= 40, "carrier-frame branch 1: {branch1:?}");
+    let mut branch1: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    for l in campbell.lines() {
+        let f: Vec<&str> = l.split(',').collect();
+        if f.len() == 7 && f[3] == "model:axis" && f[5] == "model:carrier-frame:branch-1" {
+            branch1
+                .entry(f[0].into())
+                .or_default()
+                .push(f[6].parse().unwrap());
+        }
+    }
+    assert!(
+        !branch1.is_empty(),
+        "no carrier-frame branch 1 in campbell.csv"
+    );
+    for (panel, y) in &branch1 {
+        assert_eq!(
+            y.len(),
+            gearsweep::report::predict::CAMPBELL_SPEEDS,
+            "panel {panel}"
+        );
+        let (lo, hi) = y
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!(
+            hi > lo,
+            "panel {panel}: branch 1 does not move with speed: {y:?}"
+        );
+    }
     assert!(
         campbell.contains("model:carrier-frame:l1:branch-"),
         "no carrier-frame crossing in campbell.csv"

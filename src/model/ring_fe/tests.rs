@@ -619,7 +619,14 @@ fn torsion_modes_sum_to_the_static_torsional_compliance() {
         .iter()
         .filter(|f| f.family == Family::Torsional)
         .collect();
-    assert!(torsion.len() >= 30, "{} torsion modes", torsion.len());
+    // Every torsional equation gives a mode: one V per unclamped node, half the radial–axial
+    // set's (U, W) count, which is `dof` (the larger set at m = 0).
+    assert_eq!(
+        torsion.len(),
+        fe.dof / 2,
+        "torsion modes of {} equations",
+        fe.dof
+    );
     let k = statics::support_stiffness(&s, &STEEL, &opts, &surface).unwrap();
     let all =
         statics::modal_torsional_compliance(&s, &STEEL, &opts, &surface, fe.modes.iter()).unwrap();
