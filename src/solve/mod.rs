@@ -2,6 +2,7 @@
 //! integration.
 
 pub mod assemble;
+pub mod balance;
 pub mod coupled;
 pub mod dynamics;
 pub mod handover;
