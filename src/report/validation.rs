@@ -621,7 +621,14 @@ fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
          speed (docs/SOLVER.md, continuation). Predicted opening: the map's own forecast of \
          that regime, the linear steady response of all modes and both harmonics at the \
          predicted speed, its largest swing below a mesh's static deflection as a share of it \
-         (`solve::modal_forces::MeshResponse::opening`; ≥ 1 predicts contact loss). Runs: \
+         (`solve::modal_forces::MeshResponse::opening`; ≥ 1 predicts contact loss). Balance \
+         (rigid ring): the harmonic balance of the full nonlinear mesh law on the same speeds \
+         (`solve::balance`, 8 mesh harmonics, each speed continued from the one below), the \
+         periodic orbit's mean RMS relative accelerations; its peak nearest the map's speed, \
+         and the largest share of the cycle its orbits are out of contact. Where that share is \
+         not zero the speed checked against the simulation is the balance's peak (the map's \
+         speed with no balance peak in the window), else the map's; a flexible ring's \
+         equations repeat only after a carrier revolution and have no balance (–). Runs: \
          {runs} in all.\n\n",
         span = 100.0 * VERIFY_SPAN,
         step = 100.0 * VERIFY_STEP,
@@ -641,6 +648,8 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
         "f (Hz)",
         "class",
         "response",
+        "balance peak (rpm)",
+        "balance contact loss",
         "simulated peak (rpm)",
         "curve",
         "difference",
@@ -655,6 +664,7 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
             let (peak, curve) = p.peak.as_ref().map_or(("none".into(), "–"), |k| {
                 (format!("{:.2}", k.sun_speed_rpm), k.curve)
             });
+            let (balance, balance_loss) = balance_cells(p);
             t.measure(
                 &[
                     v.planets.to_string(),
@@ -666,6 +676,8 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
                     format!("{:.2}", r.frequency_hz),
                     r.class.as_str().to_string(),
                     format!("{:.1} %", 100.0 * r.response_share),
+                    balance,
+                    balance_loss,
                     peak,
                     curve.to_string(),
                     p.difference
@@ -680,6 +692,25 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
             );
         }
     }
+}
+
+/// A prediction's balance cells: the balance's peak (rpm; `none` without one in the window,
+/// `–` for a flexible ring, which has no balance) and its largest contact-loss share, with the
+/// count of the window's speeds without a periodic orbit.
+fn balance_cells(p: &verify::PredictionCheck) -> (String, String) {
+    if p.balance_contact_loss.is_nan() {
+        return ("–".into(), "–".into());
+    }
+    let peak = p
+        .balance_peak
+        .as_ref()
+        .map_or("none".into(), |k| format!("{:.2}", k.sun_speed_rpm));
+    let loss = format!("{:.1} %", 100.0 * p.balance_contact_loss);
+    let loss = match p.balance_failed {
+        0 => loss,
+        k => format!("{loss} ({k} without orbit)"),
+    };
+    (peak, loss)
 }
 
 /// §4.1's second table: each simulated peak and the prediction near it.
@@ -748,6 +779,13 @@ fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
         let linear = v.predictions.iter().filter(|p| p.contact_loss_max == 0.0);
         (linear.clone().filter(|p| p.found).count(), linear.count())
     });
+    let (balance_found, balance_used) = count(&|v| {
+        let used = v
+            .predictions
+            .iter()
+            .filter(|p| p.checked_rpm != verify::predicted_rpm(&p.prediction));
+        (used.clone().filter(|p| p.found).count(), used.count())
+    });
     let (unforecast, lost) = count(&|v| {
         let lost = v.predictions.iter().filter(|p| p.contact_loss_max > 0.0);
         let closed = lost
@@ -762,7 +800,8 @@ fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
          their window. The target is every row. These rows measure this code's prediction \
          against its own simulation (no published value), so they are not counted among the \
          checks. In the linear regime (no contact loss in the window) {linear_found} of \
-         {linear} predictions are found.\n\n\
+         {linear} predictions are found. The balance's peak is the speed checked for \
+         {balance_used} rows, {balance_found} of them found.\n\n\
          Contact loss forecast: of the {forecast} predictions whose opening is ≥ 1, {opened} \
          lose contact in the simulation; of the {lost} that lose contact, {unforecast} have an \
          opening below 1 (the linear response leaves out the stiffness fluctuation acting on the \

@@ -181,16 +181,19 @@ fn state_at(b: &Basis, c: &[f64], n: usize, i: usize, q: &mut [f64], v: &mut [f6
 
 /// The linear part's residual and Jacobian, exact per harmonic:
 /// R_0 = K a_0 − f_ext; R_al = (K − (lω)²M) a_l + lωC b_l; R_bl = (K − (lω)²M) b_l − lωC a_l.
-fn linear_part(d: &Dynamics, harmonics: usize, c: &[f64], r: &mut [f64], jac: &mut [f64]) {
+fn linear_part(d: &Dynamics, b: &Basis, c: &[f64], r: &mut [f64], mut jac: Option<&mut [f64]>) {
     let n = d.n();
-    let m = n * (2 * harmonics + 1);
+    let harmonics = (b.len() - 1) / 2;
+    let m = n * b.len();
     let w = 2.0 * PI * d.f_mesh();
     let (k, cl, mass) = (d.k_lin(), d.c_lin(), d.mass());
     for i in 0..n {
         r[i] = -d.f_ext()[i];
         for j in 0..n {
             r[i] += k[i * n + j] * c[j];
-            jac[i * m + j] = k[i * n + j];
+            if let Some(jac) = jac.as_deref_mut() {
+                jac[i * m + j] = k[i * n + j];
+            }
         }
     }
     for l in 1..=harmonics {
@@ -202,37 +205,48 @@ fn linear_part(d: &Dynamics, harmonics: usize, c: &[f64], r: &mut [f64], jac: &m
                 let wc = lw * cl[i * n + j];
                 r[ia + i] += kd * c[ia + j] + wc * c[ib + j];
                 r[ib + i] += kd * c[ib + j] - wc * c[ia + j];
-                jac[(ia + i) * m + ia + j] = kd;
-                jac[(ia + i) * m + ib + j] = wc;
-                jac[(ib + i) * m + ib + j] = kd;
-                jac[(ib + i) * m + ia + j] = -wc;
+                if let Some(jac) = jac.as_deref_mut() {
+                    jac[(ia + i) * m + ia + j] = kd;
+                    jac[(ia + i) * m + ib + j] = wc;
+                    jac[(ib + i) * m + ib + j] = kd;
+                    jac[(ib + i) * m + ia + j] = -wc;
+                }
             }
         }
     }
 }
 
-/// The mesh forces' residual and Jacobian by the alternating frequency–time step (module
-/// docs), added to `r` and `jac`; returns each mesh's force samples.
-fn mesh_part(d: &Dynamics, b: &Basis, c: &[f64], r: &mut [f64], jac: &mut [f64]) -> Vec<Vec<f64>> {
+/// Each mesh's samples over the cycle: contact force (N), and the force's derivatives in the
+/// deflection and its rate, k_j and c_j where the mesh carries force, else 0.
+struct MeshSamples {
+    force: Vec<Vec<f64>>,
+    kd: Vec<Vec<f64>>,
+    cd: Vec<Vec<f64>>,
+}
+
+/// The mesh forces' part of the residual by the alternating frequency–time step (module
+/// docs), added to `r`; returns the samples the Jacobian is built from.
+fn mesh_residual(d: &Dynamics, b: &Basis, c: &[f64], r: &mut [f64]) -> MeshSamples {
     let n = d.n();
-    let nb = b.len();
-    let m = n * nb;
     let ns = b.times.len();
+    let nm = d.meshes().len();
     let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
-    let mut forces = vec![vec![0.0; ns]; d.meshes().len()];
-    let mut kd = vec![vec![0.0; ns]; d.meshes().len()];
-    let mut cd = vec![vec![0.0; ns]; d.meshes().len()];
+    let mut out = MeshSamples {
+        force: vec![vec![0.0; ns]; nm],
+        kd: vec![vec![0.0; ns]; nm],
+        cd: vec![vec![0.0; ns]; nm],
+    };
     for i in 0..ns {
         state_at(b, c, n, i, &mut q, &mut v);
         for (j, mesh) in d.meshes().iter().enumerate() {
             let st = d.mesh_state(j, b.times[i], &q, &v);
-            forces[j][i] = st.force;
+            out.force[j][i] = st.force;
             if st.force != 0.0 {
-                kd[j][i] = st.k;
-                cd[j][i] = mesh.c;
+                out.kd[j][i] = st.k;
+                out.cd[j][i] = mesh.c;
             }
             let f = st.force + st.impact;
-            for p in 0..nb {
+            for p in 0..b.len() {
                 let s = b.weight[p] * b.psi[p][i] * f / ns as f64;
                 for &(dof, g) in &mesh.g {
                     r[p * n + dof] += s * g;
@@ -240,12 +254,22 @@ fn mesh_part(d: &Dynamics, b: &Basis, c: &[f64], r: &mut [f64], jac: &mut [f64])
             }
         }
     }
+    out
+}
+
+/// The mesh forces' part of the Jacobian, the Hill matrix of the meshes in contact:
+/// ⟨w_p ψ_p (k_j ψ_q + c_j ψ̇_q)⟩ g_j g_jᵀ per block (p, q), added to `jac`.
+fn mesh_jacobian(d: &Dynamics, b: &Basis, ms: &MeshSamples, jac: &mut [f64]) {
+    let n = d.n();
+    let nb = b.len();
+    let m = n * nb;
+    let ns = b.times.len();
     for (j, mesh) in d.meshes().iter().enumerate() {
         for p in 0..nb {
             for qb in 0..nb {
                 let mut s = 0.0;
                 for i in 0..ns {
-                    s += b.psi[p][i] * (kd[j][i] * b.psi[qb][i] + cd[j][i] * b.dpsi[qb][i]);
+                    s += b.psi[p][i] * (ms.kd[j][i] * b.psi[qb][i] + ms.cd[j][i] * b.dpsi[qb][i]);
                 }
                 s *= b.weight[p] / ns as f64;
                 if s == 0.0 {
@@ -259,7 +283,6 @@ fn mesh_part(d: &Dynamics, b: &Basis, c: &[f64], r: &mut [f64], jac: &mut [f64])
             }
         }
     }
-    forces
 }
 
 /// Largest |entry| of a slice.
@@ -267,21 +290,24 @@ fn max_abs(x: &[f64]) -> f64 {
     x.iter().fold(0.0, |s, v| s.max(v.abs()))
 }
 
-/// Residual (share of `scale`) and Jacobian at the coefficients `c`, with the force samples.
-fn evaluate(
-    d: &Dynamics,
-    b: &Basis,
-    harmonics: usize,
-    c: &[f64],
-    scale: f64,
-) -> (Vec<f64>, Vec<f64>, f64, Vec<Vec<f64>>) {
-    let m = c.len();
-    let mut r = vec![0.0; m];
-    let mut jac = vec![0.0; m * m];
-    linear_part(d, harmonics, c, &mut r, &mut jac);
-    let forces = mesh_part(d, b, c, &mut r, &mut jac);
+/// The residual at the coefficients `c`, its largest entry as a share of `scale`, and the
+/// mesh samples.
+fn residual(d: &Dynamics, b: &Basis, c: &[f64], scale: f64) -> (Vec<f64>, f64, MeshSamples) {
+    let mut r = vec![0.0; c.len()];
+    linear_part(d, b, c, &mut r, None);
+    let ms = mesh_residual(d, b, c, &mut r);
     let res = max_abs(&r) / scale;
-    (r, jac, res, forces)
+    (r, res, ms)
+}
+
+/// The Jacobian at the point whose mesh samples are `ms`.
+fn jacobian(d: &Dynamics, b: &Basis, c: &[f64], ms: &MeshSamples) -> Vec<f64> {
+    let m = c.len();
+    let mut jac = vec![0.0; m * m];
+    let mut r = vec![0.0; m];
+    linear_part(d, b, c, &mut r, Some(&mut jac));
+    mesh_jacobian(d, b, ms, &mut jac);
+    jac
 }
 
 /// Newton step: solves J Δ = −R with faer's partial-pivoting LU.
@@ -322,7 +348,7 @@ pub fn periodic_orbit(
         }
     };
     let scale = max_abs(d.f_ext()).max(f64::MIN_POSITIVE);
-    let (mut r, mut jac, mut res, mut forces) = evaluate(d, &b, h, &c, scale);
+    let (mut r, mut res, mut ms) = residual(d, &b, &c, scale);
     let mut it = 0;
     while res > s.tolerance {
         if it == s.max_iterations {
@@ -333,20 +359,20 @@ pub fn periodic_orbit(
             });
         }
         it += 1;
-        let dx = newton_step(&jac, &r)?;
+        let dx = newton_step(&jacobian(d, &b, &c, &ms), &r)?;
         let mut t = 1.0;
         loop {
             let trial: Vec<f64> = c.iter().zip(&dx).map(|(a, b)| a + t * b).collect();
-            let next = evaluate(d, &b, h, &trial, scale);
-            if next.2 < res || t < 1.0 / 256.0 {
+            let next = residual(d, &b, &trial, scale);
+            if next.1 < res || t < 1.0 / 256.0 {
                 c = trial;
-                (r, jac, res, forces) = next;
+                (r, res, ms) = next;
                 break;
             }
             t *= 0.5;
         }
     }
-    Ok(orbit(d, &b, h, c, it, res, &forces))
+    Ok(orbit(d, &b, c, it, res, &ms.force))
 }
 
 /// The balance applies to `d` with `s` (module docs).
@@ -375,13 +401,13 @@ fn check(d: &Dynamics, s: &BalanceSettings) -> Result<(), BalanceError> {
 fn orbit(
     d: &Dynamics,
     b: &Basis,
-    h: usize,
     c: Vec<f64>,
     iterations: usize,
     residual: f64,
     forces: &[Vec<f64>],
 ) -> Orbit {
     let n = d.n();
+    let h = (b.len() - 1) / 2;
     let w = 2.0 * PI * d.f_mesh();
     let rms = d
         .meshes()

@@ -19,6 +19,13 @@
 //!
 //! A peak's speed is the vertex of the parabola through the highest sample and its two
 //! neighbours (sub-step resolution on a smooth resonance curve).
+//!
+//! **Nonlinear regime (rigid ring).** Where the meshes lose contact the peak leaves the linear
+//! map's speed. For a rigid ring the equations repeat every mesh cycle, so the scan also runs
+//! the harmonic balance of the full mesh law ([`crate::solve::balance`]) on the same speeds
+//! ([`balance_scan`]); where its orbits lose contact in a prediction's window, the speed
+//! checked is the balance's peak nearest the map's speed (the map's speed if the balance has
+//! no peak there), and the second check matches against that speed too.
 
 use std::fmt;
 use std::fmt::Write as _;
@@ -27,9 +34,11 @@ use std::path::PathBuf;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::model::lumped::MeshKind;
 use crate::model::system::System;
 use crate::post::record::{METRIC_COLUMNS, Value};
 use crate::post::resonance_forces::{ForcedMap, ForcedRow, SIGNIFICANT_SHARE};
+use crate::solve::balance;
 use crate::solve::dynamics::SolveError;
 use crate::solve::run::Caches;
 use crate::source::SpecError;
@@ -147,6 +156,18 @@ pub struct PredictionCheck {
     /// Largest contact-loss fraction of the scanned runs inside the prediction's window (0..=1:
     /// 0 means every mesh kept contact at every speed there, so the linear map applies).
     pub contact_loss_max: f64,
+    /// The harmonic balance's peak nearest the map's speed in the window (rigid ring only:
+    /// [`balance_scan`]), if the balance has one.
+    pub balance_peak: Option<SimPeak>,
+    /// Largest contact-loss share of the balance's orbits in the window (NaN without a
+    /// balance, i.e. for a flexible ring).
+    pub balance_contact_loss: f64,
+    /// Speeds of the window at which the balance found no periodic orbit.
+    pub balance_failed: usize,
+    /// The speed checked (rpm): the balance's peak where its orbits lose contact in the
+    /// window (the nonlinear regime, where the peak leaves the linear map's speed), else the
+    /// map's carrier-frame speed.
+    pub checked_rpm: f64,
 }
 
 /// A simulated peak above [`PEAK_SHARE`] and the prediction nearest to it.
@@ -154,8 +175,8 @@ pub struct PredictionCheck {
 pub struct PeakCheck {
     /// The peak.
     pub peak: SimPeak,
-    /// Speed of the nearest map row with response ≥ [`MATCH_SHARE`] (rpm), its mode and
-    /// harmonic.
+    /// Speed of the nearest map row with response ≥ [`MATCH_SHARE`] (rpm; a significant
+    /// row's [`PredictionCheck::checked_rpm`]).
     pub nearest_rpm: Option<f64>,
     /// Mode number of that row.
     pub nearest_mode: Option<usize>,
@@ -247,21 +268,58 @@ pub fn verify(
     let share = |r: &ForcedRow| r.response_share;
     let significant: Vec<ForcedRow> = in_range.iter().filter(|r| r.significant).cloned().collect();
     let speeds = grid(&significant, s);
-    let (curves, contact_loss) = simulate(src, &speeds, s.threads)?;
+    let plan = if speeds.is_empty() {
+        None
+    } else {
+        Some(scan_plan(src, &speeds)?)
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(s.threads.max(1))
+        .build()
+        .map_err(|e| VerifyError::Pool(e.to_string()))?;
+    let (curves, contact_loss) = simulate(plan.as_ref(), &speeds, &pool)?;
     let allowed = s.tolerance.max(2.0 * s.step);
     let segments = segments(&speeds, s.step);
     let all_peaks = peaks(&speeds, &curves, &segments);
-    let predictions = significant
+    let balance = match (&plan, map.ring) {
+        (Some(plan), "rigid") => Some(balance_scan(plan, &segments, &pool)),
+        _ => None,
+    };
+    let balance_peaks = balance
+        .as_ref()
+        .map(|b| peaks(&speeds, &b.curves, &segments))
+        .unwrap_or_default();
+    let predictions: Vec<PredictionCheck> = significant
         .into_iter()
         .map(|p| {
-            let loss = window_max(&speeds, &contact_loss, predicted_rpm(&p), s.span);
-            prediction_check(p, &all_peaks, s, allowed, loss)
+            let n = predicted_rpm(&p);
+            let loss = window_max(&speeds, &contact_loss, n, s.span);
+            let bal = balance.as_ref().map(|b| BalanceWindow {
+                peak: nearest(&balance_peaks, n, s.span),
+                contact_loss: window_max(&speeds, &b.contact_loss, n, s.span),
+                failed: speeds
+                    .iter()
+                    .zip(&b.contact_loss)
+                    .filter(|(v, c)| (*v - n).abs() <= s.span * n && c.is_nan())
+                    .count(),
+            });
+            prediction_check(p, &all_peaks, s, allowed, loss, bal)
         })
         .collect();
-    let candidates: Vec<(&ForcedRow, f64)> = in_range
+    let checked: Vec<(usize, u32, f64)> = predictions
         .iter()
-        .map(|r| (r, share(r)))
-        .filter(|&(_, sh)| sh >= MATCH_SHARE)
+        .map(|p| (p.prediction.mode, p.prediction.harmonic, p.checked_rpm))
+        .collect();
+    let candidates: Vec<(&ForcedRow, f64, f64)> = in_range
+        .iter()
+        .map(|r| {
+            let own = checked
+                .iter()
+                .find(|c| c.0 == r.mode && c.1 == r.harmonic)
+                .map_or(predicted_rpm(r), |c| c.2);
+            (r, share(r), own)
+        })
+        .filter(|&(_, sh, _)| sh >= MATCH_SHARE)
         .collect();
     let peaks = all_peaks
         .into_iter()
@@ -363,24 +421,23 @@ fn window_max(speeds: &[f64], y: &[f64], rpm: f64, span: f64) -> f64 {
 /// The curves of [`CURVES`] and the contact loss (largest of [`CONTACT_COLUMNS`]) at `speeds`.
 type Scanned = (Vec<(&'static str, Vec<f64>)>, Vec<f64>);
 
-fn simulate(src: &ScanSource<'_>, speeds: &[f64], threads: usize) -> Result<Scanned, VerifyError> {
-    if speeds.is_empty() {
+fn simulate(
+    plan: Option<&Plan>,
+    speeds: &[f64],
+    pool: &rayon::ThreadPool,
+) -> Result<Scanned, VerifyError> {
+    let Some(plan) = plan else {
         return Ok((
             CURVES.iter().map(|&(_, n)| (n, Vec::new())).collect(),
             Vec::new(),
         ));
-    }
-    let plan = scan_plan(src, speeds)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.max(1))
-        .build()
-        .map_err(|e| VerifyError::Pool(e.to_string()))?;
+    };
     let caches = Caches::new();
     let f = &crate::post::run::simulate;
     let records: Vec<_> = pool.install(|| {
         (0..plan.total())
             .into_par_iter()
-            .map(|i| runner::run_one(&plan, i, 0, f, &caches))
+            .map(|i| runner::run_one(plan, i, 0, f, &caches))
             .collect()
     });
     let column = |c: &str| METRIC_COLUMNS.iter().position(|m| m.name == c);
@@ -507,23 +564,44 @@ fn vertex(x: &[f64], y: &[f64]) -> f64 {
     }
 }
 
+/// What the harmonic balance says in a prediction's window.
+struct BalanceWindow {
+    peak: Option<SimPeak>,
+    contact_loss: f64,
+    failed: usize,
+}
+
+/// The peak of `peaks` nearest to `rpm` within ±`span` of it.
+fn nearest(peaks: &[SimPeak], rpm: f64, span: f64) -> Option<SimPeak> {
+    peaks
+        .iter()
+        .filter(|k| (k.sun_speed_rpm - rpm).abs() <= span * rpm)
+        .min_by(|a, b| {
+            (a.sun_speed_rpm - rpm)
+                .abs()
+                .total_cmp(&(b.sun_speed_rpm - rpm).abs())
+        })
+        .cloned()
+}
+
 fn prediction_check(
     p: ForcedRow,
     peaks: &[SimPeak],
     s: &Settings,
     allowed: f64,
     contact_loss_max: f64,
+    balance: Option<BalanceWindow>,
 ) -> PredictionCheck {
-    let n = predicted_rpm(&p);
-    let peak = peaks
-        .iter()
-        .filter(|k| (k.sun_speed_rpm - n).abs() <= s.span * n)
-        .min_by(|a, b| {
-            (a.sun_speed_rpm - n)
-                .abs()
-                .total_cmp(&(b.sun_speed_rpm - n).abs())
-        })
-        .cloned();
+    let map_rpm = predicted_rpm(&p);
+    let (balance_peak, balance_contact_loss, balance_failed) = match balance {
+        Some(b) => (b.peak, b.contact_loss, b.failed),
+        None => (None, f64::NAN, 0),
+    };
+    let n = match &balance_peak {
+        Some(k) if balance_contact_loss > 0.0 => k.sun_speed_rpm,
+        _ => map_rpm,
+    };
+    let peak = nearest(peaks, n, s.span);
     let difference = peak.as_ref().map(|k| (k.sun_speed_rpm - n) / n);
     PredictionCheck {
         prediction: p,
@@ -532,23 +610,109 @@ fn prediction_check(
         difference,
         allowed,
         contact_loss_max,
+        balance_peak,
+        balance_contact_loss,
+        balance_failed,
+        checked_rpm: n,
     }
 }
 
-fn peak_check(p: SimPeak, candidates: &[(&ForcedRow, f64)], allowed: f64) -> PeakCheck {
-    let n = p.sun_speed_rpm;
-    let best = candidates.iter().min_by(|a, b| {
-        (predicted_rpm(a.0) - n)
-            .abs()
-            .total_cmp(&(predicted_rpm(b.0) - n).abs())
+/// The harmonic balance along the scan ([`crate::solve::balance`]): per speed the mean RMS
+/// relative accelerations of the sun and ring meshes of the periodic orbit (curves named as
+/// [`CURVES`]) and its largest contact-loss share (NaN where no orbit was found).
+struct Balanced {
+    curves: Vec<(&'static str, Vec<f64>)>,
+    contact_loss: Vec<f64>,
+}
+
+/// Settings of the scan's balance: 8 harmonics on 256 samples (the contact-loss orbits of
+/// the paper set's rigid ring, 12 % and 34 % of the cycle open, are within 0.2 % of the
+/// integration at 12 harmonics, `solve::balance` tests), residual 1e-7 of the load (a
+/// piecewise-linear Newton can stall near 1e-5 where a sample switches contact), 30
+/// iterations.
+const SCAN_BALANCE: balance::BalanceSettings = balance::BalanceSettings {
+    harmonics: 8,
+    samples: 256,
+    tolerance: 1e-7,
+    max_iterations: 30,
+};
+
+/// [`Balanced`] over the speeds of `plan`, each window (segment) in order of speed, every
+/// orbit started from the previous speed's (continuation; the first from the static
+/// equilibrium, and again after a speed without an orbit), the windows in parallel.
+fn balance_scan(
+    plan: &Plan,
+    segments: &[std::ops::Range<usize>],
+    pool: &rayon::ThreadPool,
+) -> Balanced {
+    let caches = Caches::new();
+    let rows: Vec<Vec<(f64, f64, f64)>> = pool.install(|| {
+        segments
+            .par_iter()
+            .map(|r| {
+                let mut guess: Option<Vec<f64>> = None;
+                r.clone()
+                    .map(|i| {
+                        let orbit = plan
+                            .resolve(i as u64)
+                            .system
+                            .ok()
+                            .and_then(|sys| crate::solve::run::equations(&sys, &caches).ok())
+                            .and_then(|d| {
+                                balance::periodic_orbit(&d, &SCAN_BALANCE, guess.as_deref())
+                                    .ok()
+                                    .map(|o| (o, d))
+                            });
+                        guess = orbit.as_ref().map(|(o, _)| o.coefficients.clone());
+                        orbit.map_or((f64::NAN, f64::NAN, f64::NAN), |(o, d)| {
+                            orbit_values(&o, &d)
+                        })
+                    })
+                    .collect()
+            })
+            .collect()
     });
+    let flat: Vec<(f64, f64, f64)> = rows.into_iter().flatten().collect();
+    Balanced {
+        curves: vec![
+            ("acc-sun", flat.iter().map(|v| v.0).collect()),
+            ("acc-ring", flat.iter().map(|v| v.1).collect()),
+        ],
+        contact_loss: flat.iter().map(|v| v.2).collect(),
+    }
+}
+
+/// Mean RMS relative acceleration of the sun and of the ring meshes (m/s²) and the larger
+/// contact-loss share of an orbit.
+fn orbit_values(o: &balance::Orbit, d: &crate::solve::dynamics::Dynamics) -> (f64, f64, f64) {
+    let mean = |kind: MeshKind| {
+        let v: Vec<f64> = d
+            .meshes()
+            .iter()
+            .zip(&o.rms_rel_acc_m_s2)
+            .filter(|(m, _)| m.kind == kind)
+            .map(|(_, a)| *a)
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    };
+    (
+        mean(MeshKind::SunPlanet),
+        mean(MeshKind::RingPlanet),
+        o.contact_loss_sun.max(o.contact_loss_ring),
+    )
+}
+
+fn peak_check(p: SimPeak, candidates: &[(&ForcedRow, f64, f64)], allowed: f64) -> PeakCheck {
+    let n = p.sun_speed_rpm;
+    let best = candidates
+        .iter()
+        .min_by(|a, b| (a.2 - n).abs().total_cmp(&(b.2 - n).abs()));
     PeakCheck {
-        matched: best
-            .is_some_and(|(r, _)| (predicted_rpm(r) - n).abs() <= allowed * predicted_rpm(r)),
-        nearest_rpm: best.map(|(r, _)| predicted_rpm(r)),
-        nearest_mode: best.map(|(r, _)| r.mode),
-        nearest_harmonic: best.map(|(r, _)| r.harmonic),
-        nearest_share: best.map(|&(_, sh)| sh),
+        matched: best.is_some_and(|c| (c.2 - n).abs() <= allowed * c.2),
+        nearest_rpm: best.map(|c| c.2),
+        nearest_mode: best.map(|c| c.0.mode),
+        nearest_harmonic: best.map(|c| c.0.harmonic),
+        nearest_share: best.map(|c| c.1),
         peak: p,
     }
 }
@@ -574,8 +738,9 @@ impl fmt::Display for Verification {
         )?;
         writeln!(
             f,
-            "{:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  {:>5}  {:>7}  found",
+            "{:>10}  {:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  {:>5}  {:>7}  found",
             "pred rpm",
+            "balance",
             "l",
             "mode",
             "class",
@@ -594,10 +759,16 @@ impl fmt::Display for Verification {
             let diff = p
                 .difference
                 .map_or("–".into(), |d| format!("{:+.2}%", 100.0 * d));
+            let bal = match (&p.balance_peak, p.balance_contact_loss.is_nan()) {
+                (_, true) => "–".to_string(),
+                (Some(k), false) => format!("{:.2}", k.sun_speed_rpm),
+                (None, false) => "none".to_string(),
+            };
             writeln!(
                 f,
-                "{:>10.2}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {:>5.2}  {:>6.1}%  {}",
+                "{:>10.2}  {:>10}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {:>5.2}  {:>6.1}%  {}",
                 predicted_rpm(r),
+                bal,
                 r.harmonic,
                 r.mode,
                 r.class.as_str(),

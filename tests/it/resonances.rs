@@ -455,6 +455,56 @@ fn verify_finds_the_n3_flexible_rim_peaks() {
     }
 }
 
+/// `--verify` on the rigid ring, N = 3, 2600–3000 rpm: the map's l = 2 resonance of the
+/// rotational mode at 3463.5 Hz (2806.1 rpm) loses contact on the ring meshes (12.5 % of the
+/// cycle), and its simulated peak bends down to 2773.8 rpm (−1.15 %: missed by the linear
+/// speed). The harmonic balance of the nonlinear mesh law on the same speeds puts its peak at
+/// 2775.1 rpm; that speed is checked, and found (measured −0.05 %). Bounds: the balance's
+/// peak within 0.3 % of the simulated one (3 parabolic vertices through 0.5 % steps), and the
+/// map's own speed more than 1 % away (so the test fails if the balance is not used).
+#[test]
+fn verify_checks_a_contact_loss_row_at_the_balance_peak() {
+    let p = system("paper-l-ring.toml");
+    let v = run_json(&[
+        "resonances",
+        p.to_str().unwrap(),
+        "--planets",
+        "3",
+        "--ring",
+        "rigid",
+        "--verify",
+        "--from-rpm",
+        "2600",
+        "--to-rpm",
+        "3000",
+        "--span",
+        "3%",
+        "--step",
+        "0.5%",
+        "--harmonics",
+        "2",
+        "-j",
+        "2",
+        "--json",
+    ]);
+    let predictions = v["predictions"].as_array().unwrap();
+    let row = predictions
+        .iter()
+        .find(|p| p["prediction"]["harmonic"] == 2)
+        .unwrap_or_else(|| panic!("no l = 2 row: {predictions:?}"));
+    let map_rpm = row["prediction"]["carrier_speed_rpm"].as_f64().unwrap();
+    let sim = row["peak"]["sun_speed_rpm"].as_f64().unwrap();
+    let balance = row["balance_peak"]["sun_speed_rpm"].as_f64().unwrap();
+    assert!(
+        row["balance_contact_loss"].as_f64().unwrap() > 0.05,
+        "{row}"
+    );
+    assert!((sim - map_rpm).abs() > 0.01 * map_rpm, "{row}");
+    assert!((balance - sim).abs() <= 0.003 * sim, "{row}");
+    assert_eq!(row["checked_rpm"].as_f64().unwrap(), balance, "{row}");
+    assert_eq!(row["found"], true, "{row}");
+}
+
 /// Bad `--verify` settings are input errors (exit 2) naming the flag, before any run.
 #[test]
 fn verify_settings_are_checked() {
