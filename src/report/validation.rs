@@ -618,7 +618,9 @@ fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
          share of the steady window in which a sun or ring mesh is out of contact, over the runs \
          of the prediction's window (`contact_loss_sun`, `contact_loss_ring`); where it is not \
          zero the run is in the nonlinear regime, whose peaks bend away from the linear map's \
-         speed (docs/SOLVER.md, continuation). Predicted opening: the map's own forecast of \
+         speed (docs/SOLVER.md, continuation). Non-periodic runs: the window's runs whose \
+         orbit the simulation classifies as quasi-periodic or chaotic (`orbit`, docs/SOLVER.md). \
+         Predicted opening: the map's own forecast of \
          that regime, the linear steady response of all modes and both harmonics at the \
          predicted speed, its largest swing below a mesh's static deflection as a share of it \
          (`solve::modal_forces::MeshResponse::opening`; ≥ 1 predicts contact loss). Balance \
@@ -655,6 +657,7 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
         "difference",
         "predicted opening",
         "contact loss",
+        "non-periodic runs",
         "source",
         "status",
     ]);
@@ -684,6 +687,7 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
                         .map_or("–".into(), |d| format!("{:+.2} %", 100.0 * d)),
                     format!("{:.2}", r.opening),
                     format!("{:.1} %", 100.0 * p.contact_loss_max),
+                    format!("{} of {}", p.nonperiodic_runs, p.window_runs),
                     "simulation".into(),
                 ],
                 p.found,
@@ -779,6 +783,10 @@ fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
         let linear = v.predictions.iter().filter(|p| p.contact_loss_max == 0.0);
         (linear.clone().filter(|p| p.found).count(), linear.count())
     });
+    let (missed_nonperiodic, _) = count(&|v| {
+        let missed = v.predictions.iter().filter(|p| !p.found);
+        (missed.filter(|p| p.nonperiodic_runs > 0).count(), 0)
+    });
     let (balance_found, balance_used) = count(&|v| {
         let used = v
             .predictions
@@ -797,7 +805,9 @@ fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
     t.text(&format!(
         "\nFound: {found} of {predicted} predictions; matched: {matched} of {peaks} simulated \
          peaks. Of the {missed} missed predictions, {missed_nonlinear} have contact loss in \
-         their window. The target is every row. These rows measure this code's prediction \
+         their window, {missed_nonperiodic} a quasi-periodic or chaotic orbit at some speed of \
+         it (no periodic prediction, linear or balanced, describes those runs). The target is \
+         every row. These rows measure this code's prediction \
          against its own simulation (no published value), so they are not counted among the \
          checks. In the linear regime (no contact loss in the window) {linear_found} of \
          {linear} predictions are found. The balance's peak is the speed checked for \

@@ -36,6 +36,7 @@ use serde::Serialize;
 
 use crate::model::lumped::MeshKind;
 use crate::model::system::System;
+use crate::post::orbit::OrbitKind;
 use crate::post::record::{METRIC_COLUMNS, Value};
 use crate::post::resonance_forces::{ForcedMap, ForcedRow, SIGNIFICANT_SHARE};
 use crate::solve::balance;
@@ -67,6 +68,9 @@ pub const CURVES: [(&str, &str); 3] = [
 /// The contact-loss columns: a run whose meshes lose contact is in the nonlinear regime, where
 /// a linear prediction need not hold (its peak bends with the mean stiffness lost).
 pub const CONTACT_COLUMNS: [&str; 2] = ["contact_loss_sun", "contact_loss_ring"];
+
+/// The orbit classes of a run that no periodic prediction describes.
+pub const NONPERIODIC: [OrbitKind; 2] = [OrbitKind::QuasiPeriodic, OrbitKind::Chaotic];
 
 /// Errors of a verification.
 #[derive(Debug, thiserror::Error)]
@@ -164,6 +168,12 @@ pub struct PredictionCheck {
     pub balance_contact_loss: f64,
     /// Speeds of the window at which the balance found no periodic orbit.
     pub balance_failed: usize,
+    /// Runs of the window whose orbit the simulation classifies as not periodic
+    /// (quasi-periodic or chaotic): there no periodic prediction, linear or balanced, describes
+    /// the response.
+    pub nonperiodic_runs: usize,
+    /// Runs in the window.
+    pub window_runs: usize,
     /// The speed checked (rpm): the balance's peak where its orbits lose contact in the
     /// window (the nonlinear regime, where the peak leaves the linear map's speed), else the
     /// map's carrier-frame speed.
@@ -216,6 +226,9 @@ pub struct Verification {
     /// Largest contact-loss fraction over the sun and ring meshes at each of `speeds_rpm`
     /// ([`CONTACT_COLUMNS`]; NaN where null).
     pub contact_loss: Vec<f64>,
+    /// The simulated orbit's class at each of `speeds_rpm` (the `orbit` column: `periodic`,
+    /// `quasi-periodic`, `chaotic`, …; empty where null).
+    pub orbits: Vec<String>,
     /// Significant predictions and their peaks.
     pub predictions: Vec<PredictionCheck>,
     /// Simulated peaks above [`PEAK_SHARE`] and their predictions.
@@ -277,7 +290,7 @@ pub fn verify(
         .num_threads(s.threads.max(1))
         .build()
         .map_err(|e| VerifyError::Pool(e.to_string()))?;
-    let (curves, contact_loss) = simulate(plan.as_ref(), &speeds, &pool)?;
+    let (curves, contact_loss, orbits) = simulate(plan.as_ref(), &speeds, &pool)?;
     let allowed = s.tolerance.max(2.0 * s.step);
     let segments = segments(&speeds, s.step);
     let all_peaks = peaks(&speeds, &curves, &segments);
@@ -303,7 +316,20 @@ pub fn verify(
                     .filter(|(v, c)| (*v - n).abs() <= s.span * n && c.is_nan())
                     .count(),
             });
-            prediction_check(p, &all_peaks, s, allowed, loss, bal)
+            let window: Vec<&String> = speeds
+                .iter()
+                .zip(&orbits)
+                .filter(|(v, _)| (*v - n).abs() <= s.span * n)
+                .map(|(_, o)| o)
+                .collect();
+            let nonperiodic = window
+                .iter()
+                .filter(|o| NONPERIODIC.iter().any(|k| k.as_str() == o.as_str()))
+                .count();
+            let mut c = prediction_check(p, &all_peaks, s, allowed, loss, bal);
+            c.nonperiodic_runs = nonperiodic;
+            c.window_runs = window.len();
+            c
         })
         .collect();
     let checked: Vec<(usize, u32, f64)> = predictions
@@ -339,6 +365,7 @@ pub fn verify(
         speeds_rpm: speeds,
         curves,
         contact_loss,
+        orbits,
         predictions,
         peaks,
     })
@@ -419,7 +446,7 @@ fn window_max(speeds: &[f64], y: &[f64], rpm: f64, span: f64) -> f64 {
 }
 
 /// The curves of [`CURVES`] and the contact loss (largest of [`CONTACT_COLUMNS`]) at `speeds`.
-type Scanned = (Vec<(&'static str, Vec<f64>)>, Vec<f64>);
+type Scanned = (Vec<(&'static str, Vec<f64>)>, Vec<f64>, Vec<String>);
 
 fn simulate(
     plan: Option<&Plan>,
@@ -429,6 +456,7 @@ fn simulate(
     let Some(plan) = plan else {
         return Ok((
             CURVES.iter().map(|&(_, n)| (n, Vec::new())).collect(),
+            Vec::new(),
             Vec::new(),
         ));
     };
@@ -446,6 +474,8 @@ fn simulate(
     let mut out: Vec<(&'static str, Vec<f64>)> =
         CURVES.iter().map(|&(_, n)| (n, Vec::new())).collect();
     let mut contact = Vec::with_capacity(speeds.len());
+    let mut orbits = Vec::with_capacity(speeds.len());
+    let orbit_col = column("orbit");
     for (rec, &v) in records.iter().zip(speeds) {
         let o = rec.outcome.as_ref().map_err(|m| VerifyError::Run {
             speed_rpm: v,
@@ -458,6 +488,10 @@ fn simulate(
         for (&c, curve) in cols.iter().zip(out.iter_mut()) {
             curve.1.push(value(c));
         }
+        orbits.push(match orbit_col.map(|i| &o.metrics[i]) {
+            Some(Value::Str(x)) => x.clone(),
+            _ => String::new(),
+        });
         contact.push(
             contact_cols
                 .iter()
@@ -465,7 +499,7 @@ fn simulate(
                 .fold(f64::NAN, f64::max),
         );
     }
-    Ok((out, contact))
+    Ok((out, contact, orbits))
 }
 
 /// The sweep of the scan: the system, its overrides and the speeds as the one axis.
@@ -613,6 +647,8 @@ fn prediction_check(
         balance_peak,
         balance_contact_loss,
         balance_failed,
+        nonperiodic_runs: 0,
+        window_runs: 0,
         checked_rpm: n,
     }
 }
@@ -738,7 +774,7 @@ impl fmt::Display for Verification {
         )?;
         writeln!(
             f,
-            "{:>10}  {:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  {:>5}  {:>7}  found",
+            "{:>10}  {:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  {:>5}  {:>7}  {:>7}  found",
             "pred rpm",
             "balance",
             "l",
@@ -749,7 +785,8 @@ impl fmt::Display for Verification {
             "curve",
             "diff",
             "open",
-            "contact"
+            "contact",
+            "nonper"
         )?;
         for p in &self.predictions {
             let r = &p.prediction;
@@ -766,7 +803,7 @@ impl fmt::Display for Verification {
             };
             writeln!(
                 f,
-                "{:>10.2}  {:>10}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {:>5.2}  {:>6.1}%  {}",
+                "{:>10.2}  {:>10}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {:>5.2}  {:>6.1}%  {:>7}  {}",
                 predicted_rpm(r),
                 bal,
                 r.harmonic,
@@ -778,6 +815,7 @@ impl fmt::Display for Verification {
                 diff,
                 r.opening,
                 100.0 * p.contact_loss_max,
+                format!("{}/{}", p.nonperiodic_runs, p.window_runs),
                 if p.found { "yes" } else { "NO" }
             )?;
         }

@@ -503,6 +503,9 @@ fn verify_checks_a_contact_loss_row_at_the_balance_peak() {
     assert!((balance - sim).abs() <= 0.003 * sim, "{row}");
     assert_eq!(row["checked_rpm"].as_f64().unwrap(), balance, "{row}");
     assert_eq!(row["found"], true, "{row}");
+    // Every run of the window settles on a periodic orbit (the balance's own kind).
+    assert_eq!(row["nonperiodic_runs"], 0, "{row}");
+    assert!(row["window_runs"].as_u64().unwrap() >= 12, "{row}");
 }
 
 /// Bad `--verify` settings are input errors (exit 2) naming the flag, before any run.
