@@ -623,14 +623,16 @@ fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
          Predicted opening: the map's own forecast of \
          that regime, the linear steady response of all modes and both harmonics at the \
          predicted speed, its largest swing below a mesh's static deflection as a share of it \
-         (`solve::modal_forces::MeshResponse::opening`; ≥ 1 predicts contact loss). Balance \
-         (rigid ring): the harmonic balance of the full nonlinear mesh law on the same speeds \
+         (`solve::modal_forces::MeshResponse::opening`; ≥ 1 predicts contact loss). Balance: \
+         the harmonic balance of the full nonlinear mesh law on the same speeds \
          (`solve::balance`, 8 mesh harmonics, each speed continued from the one below), the \
          periodic orbit's mean RMS relative accelerations; its peak nearest the map's speed, \
          and the largest share of the cycle its orbits are out of contact. Where that share is \
          not zero the speed checked against the simulation is the balance's peak (the map's \
-         speed with no balance peak in the window), else the map's; a flexible ring's \
-         equations repeat only after a carrier revolution and have no balance (–). Runs: \
+         speed with no balance peak in the window), else the map's. It needs equations that \
+         repeat every mesh cycle: the rigid ring's, or a flexible ring's in the carrier frame \
+         when its modes come in exact twins; the shipped Table-2 set (twins split by \
+         0.02–0.2 %, the m = 2 coupling mode without a twin) has none (–). Runs: \
          {runs} in all.\n\n",
         span = 100.0 * VERIFY_SPAN,
         step = 100.0 * VERIFY_STEP,

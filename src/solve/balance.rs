@@ -20,11 +20,16 @@
 //! opens; Kahraman & Singh, "Non-linear dynamics of a spur gear pair", Journal of Sound and
 //! Vibration 142, 1990, use this balance for the single pair).
 //!
-//! The balance needs a mesh-periodic system: a rigid ring (a flexible ring's contact points
-//! move round it, so its equations repeat only after a carrier revolution) and no
-//! body-rotation sinusoids. It finds a periodic solution, not its stability: where the time
-//! integration settles on a quasi-periodic or chaotic orbit, or on another of coexisting
-//! periodic ones, the two differ.
+//! The balance needs equations that repeat every mesh cycle: no body-rotation sinusoids, and
+//! either a rigid ring or a flexible ring taken to the carrier frame. In the fixed frame a
+//! flexible ring's contact points move round it, so its equations repeat only after a carrier
+//! revolution; but with every ring mode of order m ≥ 1 paired with an exact twin the pair
+//! turns with the planets, q = R(mΩ_c t) p, and in p the equations are time-invariant but for
+//! the mesh law, with gyroscopic and centrifugal terms ([`Form`]; the carrier-frame analysis
+//! of docs/RING.md §2.2 uses the same form). A ring whose twins are split or missing (the
+//! shipped Table-2 set) is refused. It finds a periodic solution, not its stability: where
+//! the time integration settles on a quasi-periodic or chaotic orbit, or on another of
+//! coexisting periodic ones, the two differ.
 
 use std::f64::consts::PI;
 
@@ -67,8 +72,8 @@ impl Default for BalanceSettings {
 pub enum BalanceError {
     /// The equations do not repeat every mesh cycle.
     #[error(
-        "the harmonic balance needs equations that repeat every mesh cycle: {0} (use \
-         ring.model = \"rigid\" and no body-rotation errors)"
+        "the harmonic balance needs equations that repeat every mesh cycle: {0} (a rigid \
+         ring, or ring modes in exact twins, and no body-rotation errors)"
     )]
     NotMeshPeriodic(&'static str),
     /// The settings cannot resolve the series.
@@ -119,6 +124,119 @@ pub struct Orbit {
     pub contact_loss_sun: f64,
     /// The same for the ring–planet meshes (1).
     pub contact_loss_ring: f64,
+}
+
+/// The mesh-periodic equations the balance solves: M p̈ + C ṗ + K p + Σ_j g_j F_j = f_ext
+/// with constant gradients g_j. For a rigid ring the run's own matrices (p = q). For a flexible
+/// ring in the carrier frame: every ring mode of order m ≥ 1 paired with its twin (equal
+/// shape amplitudes, mass, stiffness and damping), the pair's fixed-frame coordinates
+/// q = R(mΩ_c t) p (the mesh gradient of planet n at θ_n = ψ_n + Ω_c t is then g_j(0) on p),
+/// so that with the rotation generator D (q̇ = R (ṗ + D p)) the equations become
+/// M p̈ + (C + 2MD) ṗ + (K + CD + MD²) p + Σ_j g_j(0) F_j = f_ext: time-invariant but for
+/// the mesh law, the carrier-frame form of the coupled analysis (docs/RING.md §2.2).
+struct Form {
+    /// Stiffness (N/m), dense row-major.
+    k: Vec<f64>,
+    /// Damping, gyroscopic terms included (N s/m), dense row-major.
+    c: Vec<f64>,
+    /// Constant gradient of each mesh (DOF, coefficient).
+    grads: Vec<Vec<(usize, f64)>>,
+    /// The rotation generator D (row, column, value; empty for a rigid ring).
+    rot: Vec<(usize, usize, f64)>,
+}
+
+/// Largest relative defect of a commutation or invariance accepted by [`Form::of`]: the
+/// round-off of the modal data, far below any physical asymmetry.
+const SYMMETRY_REL: f64 = 1e-9;
+
+impl Form {
+    fn of(d: &Dynamics) -> Result<Self, BalanceError> {
+        if d.meshes().iter().any(|m| !m.sinusoids.is_empty()) {
+            return Err(BalanceError::NotMeshPeriodic(
+                "body-rotation errors repeat at body frequencies",
+            ));
+        }
+        let Some(r) = d.ring() else {
+            return Ok(Self {
+                k: d.k_lin().to_vec(),
+                c: d.c_lin().to_vec(),
+                grads: d.meshes().iter().map(|m| m.g.to_vec()).collect(),
+                rot: Vec::new(),
+            });
+        };
+        let rot = crate::solve::start::rotation_generator(d).unwrap_or_default();
+        let paired = |i: usize| rot.iter().any(|&(a, _, _)| a == i);
+        if r.omega_c != 0.0
+            && (0..r.modes.len()).any(|k| r.modes[k].order > 0 && !paired(r.first + k))
+        {
+            return Err(BalanceError::NotMeshPeriodic(
+                "a ring mode of order m ≥ 1 has no twin, so its coupling turns with the planets",
+            ));
+        }
+        let n = d.n();
+        if max_abs(&rotate(&rot, d.f_ext())) > SYMMETRY_REL * max_abs(d.f_ext()) {
+            return Err(BalanceError::NotMeshPeriodic(
+                "an external force acts on the turning ring modes",
+            ));
+        }
+        let mut k = d.k_lin().to_vec();
+        let mut c = d.c_lin().to_vec();
+        if !commutes(d.k_lin(), &rot, n) || !commutes(d.c_lin(), &rot, n) {
+            return Err(BalanceError::NotMeshPeriodic(
+                "the ring's matrices are not those of an axisymmetric ring",
+            ));
+        }
+        let mass = d.mass();
+        for &(l, j, x) in &rot {
+            for i in 0..n {
+                k[i * n + j] += d.c_lin()[i * n + l] * x;
+            }
+            c[l * n + j] += 2.0 * mass[l] * x;
+            for &(i, l2, y) in &rot {
+                if l2 == l {
+                    k[i * n + j] += mass[i] * y * x;
+                }
+            }
+        }
+        Ok(Self {
+            k,
+            c,
+            grads: (0..d.meshes().len())
+                .map(|j| d.mesh_gradient(j, 0.0))
+                .collect(),
+            rot,
+        })
+    }
+
+    /// D x for the rotation generator.
+    fn rotate(&self, x: &[f64]) -> Vec<f64> {
+        rotate(&self.rot, x)
+    }
+}
+
+/// D x for a sparse generator D.
+fn rotate(rot: &[(usize, usize, f64)], x: &[f64]) -> Vec<f64> {
+    let mut y = vec![0.0; x.len()];
+    for &(i, j, v) in rot {
+        y[i] += v * x[j];
+    }
+    y
+}
+
+/// Whether the dense n × n matrix `a` commutes with the sparse generator `rot`
+/// (A D = D A to [`SYMMETRY_REL`] of A's largest entry).
+fn commutes(a: &[f64], rot: &[(usize, usize, f64)], n: usize) -> bool {
+    let scale = max_abs(a) * rot.iter().fold(0.0f64, |s, r| s.max(r.2.abs()));
+    let mut ad = vec![0.0; n * n];
+    for &(l, j, x) in rot {
+        for i in 0..n {
+            ad[i * n + j] += a[i * n + l] * x;
+        }
+        for jj in 0..n {
+            ad[l * n + jj] -= x * a[j * n + jj];
+        }
+    }
+    max_abs(&ad) <= SYMMETRY_REL * scale.max(f64::MIN_POSITIVE)
 }
 
 /// The sampled basis: ψ_p(t_i) and ψ̇_p(t_i) for p = 0 (the mean), then cos, sin of each
@@ -179,43 +297,6 @@ fn state_at(b: &Basis, c: &[f64], n: usize, i: usize, q: &mut [f64], v: &mut [f6
     }
 }
 
-/// The linear part's residual and Jacobian, exact per harmonic:
-/// R_0 = K a_0 − f_ext; R_al = (K − (lω)²M) a_l + lωC b_l; R_bl = (K − (lω)²M) b_l − lωC a_l.
-fn linear_part(d: &Dynamics, b: &Basis, c: &[f64], r: &mut [f64], mut jac: Option<&mut [f64]>) {
-    let n = d.n();
-    let harmonics = (b.len() - 1) / 2;
-    let m = n * b.len();
-    let w = 2.0 * PI * d.f_mesh();
-    let (k, cl, mass) = (d.k_lin(), d.c_lin(), d.mass());
-    for i in 0..n {
-        r[i] = -d.f_ext()[i];
-        for j in 0..n {
-            r[i] += k[i * n + j] * c[j];
-            if let Some(jac) = jac.as_deref_mut() {
-                jac[i * m + j] = k[i * n + j];
-            }
-        }
-    }
-    for l in 1..=harmonics {
-        let lw = l as f64 * w;
-        let (ia, ib) = ((2 * l - 1) * n, 2 * l * n);
-        for i in 0..n {
-            for j in 0..n {
-                let kd = k[i * n + j] - if i == j { lw * lw * mass[i] } else { 0.0 };
-                let wc = lw * cl[i * n + j];
-                r[ia + i] += kd * c[ia + j] + wc * c[ib + j];
-                r[ib + i] += kd * c[ib + j] - wc * c[ia + j];
-                if let Some(jac) = jac.as_deref_mut() {
-                    jac[(ia + i) * m + ia + j] = kd;
-                    jac[(ia + i) * m + ib + j] = wc;
-                    jac[(ib + i) * m + ib + j] = kd;
-                    jac[(ib + i) * m + ia + j] = -wc;
-                }
-            }
-        }
-    }
-}
-
 /// Each mesh's samples over the cycle: contact force (N), and the force's derivatives in the
 /// deflection and its rate, k_j and c_j where the mesh carries force, else 0.
 struct MeshSamples {
@@ -224,90 +305,145 @@ struct MeshSamples {
     cd: Vec<Vec<f64>>,
 }
 
-/// The mesh forces' part of the residual by the alternating frequency–time step (module
-/// docs), added to `r`; returns the samples the Jacobian is built from.
-fn mesh_residual(d: &Dynamics, b: &Basis, c: &[f64], r: &mut [f64]) -> MeshSamples {
-    let n = d.n();
-    let ns = b.times.len();
-    let nm = d.meshes().len();
-    let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
-    let mut out = MeshSamples {
-        force: vec![vec![0.0; ns]; nm],
-        kd: vec![vec![0.0; ns]; nm],
-        cd: vec![vec![0.0; ns]; nm],
-    };
-    for i in 0..ns {
-        state_at(b, c, n, i, &mut q, &mut v);
-        for (j, mesh) in d.meshes().iter().enumerate() {
-            let st = d.mesh_state(j, b.times[i], &q, &v);
-            out.force[j][i] = st.force;
-            if st.force != 0.0 {
-                out.kd[j][i] = st.k;
-                out.cd[j][i] = mesh.c;
-            }
-            let f = st.force + st.impact;
-            for p in 0..b.len() {
-                let s = b.weight[p] * b.psi[p][i] * f / ns as f64;
-                for &(dof, g) in &mesh.g {
-                    r[p * n + dof] += s * g;
+/// One balance problem: the equations, their periodic form and the sampled basis.
+struct Problem<'a> {
+    d: &'a Dynamics,
+    form: Form,
+    b: Basis,
+    /// Residual scale: the largest static force entry |f_ext| (N).
+    scale: f64,
+}
+
+impl Problem<'_> {
+    fn n(&self) -> usize {
+        self.d.n()
+    }
+
+    /// The linear part's residual and (optionally) Jacobian, exact per harmonic:
+    /// R_0 = K a_0 − f_ext; R_al = (K − (lω)²M) a_l + lωC b_l;
+    /// R_bl = (K − (lω)²M) b_l − lωC a_l.
+    fn linear_part(&self, c: &[f64], r: &mut [f64], mut jac: Option<&mut [f64]>) {
+        let n = self.n();
+        let harmonics = (self.b.len() - 1) / 2;
+        let m = n * self.b.len();
+        let w = 2.0 * PI * self.d.f_mesh();
+        let (k, cl, mass) = (&self.form.k, &self.form.c, self.d.mass());
+        for i in 0..n {
+            r[i] = -self.d.f_ext()[i];
+            for j in 0..n {
+                r[i] += k[i * n + j] * c[j];
+                if let Some(jac) = jac.as_deref_mut() {
+                    jac[i * m + j] = k[i * n + j];
                 }
             }
         }
-    }
-    out
-}
-
-/// The mesh forces' part of the Jacobian, the Hill matrix of the meshes in contact:
-/// ⟨w_p ψ_p (k_j ψ_q + c_j ψ̇_q)⟩ g_j g_jᵀ per block (p, q), added to `jac`.
-fn mesh_jacobian(d: &Dynamics, b: &Basis, ms: &MeshSamples, jac: &mut [f64]) {
-    let n = d.n();
-    let nb = b.len();
-    let m = n * nb;
-    let ns = b.times.len();
-    for (j, mesh) in d.meshes().iter().enumerate() {
-        for p in 0..nb {
-            for qb in 0..nb {
-                let mut s = 0.0;
-                for i in 0..ns {
-                    s += b.psi[p][i] * (ms.kd[j][i] * b.psi[qb][i] + ms.cd[j][i] * b.dpsi[qb][i]);
-                }
-                s *= b.weight[p] / ns as f64;
-                if s == 0.0 {
-                    continue;
-                }
-                for &(ri, gi) in &mesh.g {
-                    for &(ci, gc) in &mesh.g {
-                        jac[(p * n + ri) * m + qb * n + ci] += s * gi * gc;
+        for l in 1..=harmonics {
+            let lw = l as f64 * w;
+            let (ia, ib) = ((2 * l - 1) * n, 2 * l * n);
+            for i in 0..n {
+                for j in 0..n {
+                    let kd = k[i * n + j] - if i == j { lw * lw * mass[i] } else { 0.0 };
+                    let wc = lw * cl[i * n + j];
+                    r[ia + i] += kd * c[ia + j] + wc * c[ib + j];
+                    r[ib + i] += kd * c[ib + j] - wc * c[ia + j];
+                    if let Some(jac) = jac.as_deref_mut() {
+                        jac[(ia + i) * m + ia + j] = kd;
+                        jac[(ia + i) * m + ib + j] = wc;
+                        jac[(ib + i) * m + ib + j] = kd;
+                        jac[(ib + i) * m + ia + j] = -wc;
                     }
                 }
             }
         }
+    }
+
+    /// The mesh forces' part of the residual by the alternating frequency–time step (module
+    /// docs), added to `r`; returns the samples the Jacobian is built from.
+    fn mesh_residual(&self, c: &[f64], r: &mut [f64]) -> MeshSamples {
+        let (n, b) = (self.n(), &self.b);
+        let ns = b.times.len();
+        let nm = self.d.meshes().len();
+        let (mut q, mut v) = (vec![0.0; n], vec![0.0; n]);
+        let mut out = MeshSamples {
+            force: vec![vec![0.0; ns]; nm],
+            kd: vec![vec![0.0; ns]; nm],
+            cd: vec![vec![0.0; ns]; nm],
+        };
+        for i in 0..ns {
+            state_at(b, c, n, i, &mut q, &mut v);
+            for (j, g) in self.form.grads.iter().enumerate() {
+                let gq: f64 = g.iter().map(|&(k, x)| x * q[k]).sum();
+                let gv: f64 = g.iter().map(|&(k, x)| x * v[k]).sum();
+                let st = self.d.mesh_law(j, b.times[i], gq, gv);
+                out.force[j][i] = st.force;
+                if st.force != 0.0 {
+                    out.kd[j][i] = st.k;
+                    out.cd[j][i] = self.d.meshes()[j].c;
+                }
+                let f = st.force + st.impact;
+                for p in 0..b.len() {
+                    let s = b.weight[p] * b.psi[p][i] * f / ns as f64;
+                    for &(dof, x) in g {
+                        r[p * n + dof] += s * x;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// The mesh forces' part of the Jacobian, the Hill matrix of the meshes in contact:
+    /// ⟨w_p ψ_p (k_j ψ_q + c_j ψ̇_q)⟩ g_j g_jᵀ per block (p, q), added to `jac`.
+    fn mesh_jacobian(&self, ms: &MeshSamples, jac: &mut [f64]) {
+        let (n, b) = (self.n(), &self.b);
+        let nb = b.len();
+        let m = n * nb;
+        let ns = b.times.len();
+        for (j, g) in self.form.grads.iter().enumerate() {
+            for p in 0..nb {
+                for qb in 0..nb {
+                    let mut s = 0.0;
+                    for i in 0..ns {
+                        s += b.psi[p][i]
+                            * (ms.kd[j][i] * b.psi[qb][i] + ms.cd[j][i] * b.dpsi[qb][i]);
+                    }
+                    s *= b.weight[p] / ns as f64;
+                    if s == 0.0 {
+                        continue;
+                    }
+                    for &(ri, gi) in g {
+                        for &(ci, gc) in g {
+                            jac[(p * n + ri) * m + qb * n + ci] += s * gi * gc;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    /// The residual at `c`, its largest entry as a share of the scale, and the mesh samples.
+    fn residual(&self, c: &[f64]) -> (Vec<f64>, f64, MeshSamples) {
+        let mut r = vec![0.0; c.len()];
+        self.linear_part(c, &mut r, None);
+        let ms = self.mesh_residual(c, &mut r);
+        let res = max_abs(&r) / self.scale;
+        (r, res, ms)
+    }
+
+    /// The Jacobian at the point whose mesh samples are `ms`.
+    fn jacobian(&self, c: &[f64], ms: &MeshSamples) -> Vec<f64> {
+        let m = c.len();
+        let mut jac = vec![0.0; m * m];
+        let mut r = vec![0.0; m];
+        self.linear_part(c, &mut r, Some(&mut jac));
+        self.mesh_jacobian(ms, &mut jac);
+        jac
     }
 }
 
 /// Largest |entry| of a slice.
 fn max_abs(x: &[f64]) -> f64 {
     x.iter().fold(0.0, |s, v| s.max(v.abs()))
-}
-
-/// The residual at the coefficients `c`, its largest entry as a share of `scale`, and the
-/// mesh samples.
-fn residual(d: &Dynamics, b: &Basis, c: &[f64], scale: f64) -> (Vec<f64>, f64, MeshSamples) {
-    let mut r = vec![0.0; c.len()];
-    linear_part(d, b, c, &mut r, None);
-    let ms = mesh_residual(d, b, c, &mut r);
-    let res = max_abs(&r) / scale;
-    (r, res, ms)
-}
-
-/// The Jacobian at the point whose mesh samples are `ms`.
-fn jacobian(d: &Dynamics, b: &Basis, c: &[f64], ms: &MeshSamples) -> Vec<f64> {
-    let m = c.len();
-    let mut jac = vec![0.0; m * m];
-    let mut r = vec![0.0; m];
-    linear_part(d, b, c, &mut r, Some(&mut jac));
-    mesh_jacobian(d, b, ms, &mut jac);
-    jac
 }
 
 /// Newton step: solves J Δ = −R with faer's partial-pivoting LU.
@@ -334,11 +470,21 @@ pub fn periodic_orbit(
     s: &BalanceSettings,
     guess: Option<&[f64]>,
 ) -> Result<Orbit, BalanceError> {
-    check(d, s)?;
+    if s.samples < 4 * s.harmonics + 2 || s.harmonics == 0 {
+        return Err(BalanceError::Resolution {
+            harmonics: s.harmonics,
+            samples: s.samples,
+        });
+    }
+    let form = Form::of(d)?;
     let n = d.n();
-    let h = s.harmonics;
-    let b = Basis::new(h, s.samples, d.f_mesh());
-    let m = n * (2 * h + 1);
+    let pb = Problem {
+        d,
+        form,
+        b: Basis::new(s.harmonics, s.samples, d.f_mesh()),
+        scale: max_abs(d.f_ext()).max(f64::MIN_POSITIVE),
+    };
+    let m = n * pb.b.len();
     let mut c = match guess {
         Some(g) if g.len() == m => g.to_vec(),
         _ => {
@@ -347,8 +493,7 @@ pub fn periodic_orbit(
             c
         }
     };
-    let scale = max_abs(d.f_ext()).max(f64::MIN_POSITIVE);
-    let (mut r, mut res, mut ms) = residual(d, &b, &c, scale);
+    let (mut r, mut res, mut ms) = pb.residual(&c);
     let mut it = 0;
     while res > s.tolerance {
         if it == s.max_iterations {
@@ -359,11 +504,11 @@ pub fn periodic_orbit(
             });
         }
         it += 1;
-        let dx = newton_step(&jacobian(d, &b, &c, &ms), &r)?;
+        let dx = newton_step(&pb.jacobian(&c, &ms), &r)?;
         let mut t = 1.0;
         loop {
             let trial: Vec<f64> = c.iter().zip(&dx).map(|(a, b)| a + t * b).collect();
-            let next = residual(d, &b, &trial, scale);
+            let next = pb.residual(&trial);
             if next.1 < res || t < 1.0 / 256.0 {
                 c = trial;
                 (r, res, ms) = next;
@@ -372,54 +517,56 @@ pub fn periodic_orbit(
             t *= 0.5;
         }
     }
-    Ok(orbit(d, &b, c, it, res, &ms.force))
-}
-
-/// The balance applies to `d` with `s` (module docs).
-fn check(d: &Dynamics, s: &BalanceSettings) -> Result<(), BalanceError> {
-    if d.ring().is_some() {
-        return Err(BalanceError::NotMeshPeriodic(
-            "a flexible ring's contact points move round it",
-        ));
-    }
-    if d.meshes().iter().any(|m| !m.sinusoids.is_empty()) {
-        return Err(BalanceError::NotMeshPeriodic(
-            "body-rotation errors repeat at body frequencies",
-        ));
-    }
-    if s.samples < 4 * s.harmonics + 2 || s.harmonics == 0 {
-        return Err(BalanceError::Resolution {
-            harmonics: s.harmonics,
-            samples: s.samples,
-        });
-    }
-    Ok(())
+    Ok(orbit(&pb, c, it, res, &ms.force))
 }
 
 /// The [`Orbit`] of converged coefficients `c`: per-mesh RMS relative acceleration from the
-/// harmonics, contact-loss shares from the force samples.
+/// harmonics (for a flexible ring the fixed-frame modal accelerations R (p̈ + 2Dṗ + D²p) seen
+/// through g_j(0), as the integration records them), contact-loss shares from the force
+/// samples.
 fn orbit(
-    d: &Dynamics,
-    b: &Basis,
+    pb: &Problem<'_>,
     c: Vec<f64>,
     iterations: usize,
     residual: f64,
     forces: &[Vec<f64>],
 ) -> Orbit {
-    let n = d.n();
-    let h = (b.len() - 1) / 2;
+    let (d, n) = (pb.d, pb.n());
+    let h = (pb.b.len() - 1) / 2;
     let w = 2.0 * PI * d.f_mesh();
-    let rms = d
-        .meshes()
+    // Acceleration coefficients (cos, sin) per harmonic, n each.
+    let acc: Vec<(Vec<f64>, Vec<f64>)> = (1..=h)
+        .map(|l| {
+            let lw = l as f64 * w;
+            let (a, b) = (
+                &c[(2 * l - 1) * n..2 * l * n],
+                &c[2 * l * n..(2 * l + 1) * n],
+            );
+            // x = a cos + b sin: ẋ = lω (b cos − a sin), ẍ = −(lω)² x.
+            let va: Vec<f64> = b.iter().map(|x| lw * x).collect();
+            let vb: Vec<f64> = a.iter().map(|x| -lw * x).collect();
+            let (dva, dvb) = (pb.form.rotate(&va), pb.form.rotate(&vb));
+            let (da, db) = (pb.form.rotate(a), pb.form.rotate(b));
+            let (dda, ddb) = (pb.form.rotate(&da), pb.form.rotate(&db));
+            let aa = (0..n)
+                .map(|i| -lw * lw * a[i] + 2.0 * dva[i] + dda[i])
+                .collect();
+            let ab = (0..n)
+                .map(|i| -lw * lw * b[i] + 2.0 * dvb[i] + ddb[i])
+                .collect();
+            (aa, ab)
+        })
+        .collect();
+    let rms = pb
+        .form
+        .grads
         .iter()
-        .map(|mesh| {
-            let mut ms = 0.0;
-            for l in 1..=h {
-                let dot = |p: usize| -> f64 { mesh.g.iter().map(|&(i, g)| g * c[p * n + i]).sum() };
-                let (ga, gb) = (dot(2 * l - 1), dot(2 * l));
-                let lw2 = (l as f64 * w).powi(2);
-                ms += lw2 * lw2 * (ga * ga + gb * gb) / 2.0;
-            }
+        .map(|g| {
+            let dot = |x: &[f64]| -> f64 { g.iter().map(|&(i, v)| v * x[i]).sum() };
+            let ms: f64 = acc
+                .iter()
+                .map(|(a, b)| (dot(a).powi(2) + dot(b).powi(2)) / 2.0)
+                .sum();
             ms.sqrt()
         })
         .collect();
@@ -427,7 +574,7 @@ fn orbit(
         let js: Vec<usize> = (0..d.meshes().len())
             .filter(|&j| d.meshes()[j].kind == kind)
             .collect();
-        let ns = b.times.len();
+        let ns = pb.b.times.len();
         (0..ns)
             .filter(|&i| js.iter().any(|&j| forces[j][i] <= 0.0))
             .count() as f64
@@ -498,9 +645,68 @@ mod tests {
         }
     }
 
-    /// A flexible ring is refused: its equations repeat only after a carrier revolution.
+    /// The fitted paper ring (`sweeps/systems/paper-l-ring-fitted.toml`, built-in FE modes:
+    /// exact twins) at `rpm` with its modal ring.
+    fn fitted(rpm: f64) -> crate::model::system::System {
+        let sets = vec![
+            ("operating.sun_speed_rpm".to_string(), format!("{rpm}")),
+            ("ring.model".to_string(), "\"modal\"".to_string()),
+        ];
+        crate::model::system::System::from_toml_str_with_sets(
+            "paper-l-ring-fitted.toml",
+            samples::PAPER_L_RING_FITTED_TOML,
+            &sets,
+            &samples::embedded,
+        )
+        .unwrap()
+    }
+
+    /// The carrier-frame balance of the flexible ring against the integration of the
+    /// fixed-frame equations with moving contact points (the fitted paper ring, N = 3, its
+    /// ring modes up to 3 kHz): two formulations of one model. At 1128 rpm every mesh keeps
+    /// contact, at 6000 rpm the sun and ring meshes open for about 10 % and 13 % of the cycle.
+    /// Measured: RMS relative accelerations within 0.24 % (1128 rpm) and 0.22 % (6000 rpm);
+    /// contact-loss shares 0.092 / 0.099 (sun) and 0.125 / 0.129 (ring), balance /
+    /// integration. Bounds as for the rigid ring: 0.6 % and 0.03.
     #[test]
-    fn flexible_ring_is_not_mesh_periodic() {
+    fn carrier_frame_balance_is_the_flexible_ring_integration() {
+        let caches = Caches::new();
+        for rpm in [1128.0, 6000.0] {
+            let sys = fitted(rpm);
+            let d = crate::solve::run::equations(&sys, &caches).unwrap();
+            assert!(d.ring().is_some());
+            let o = periodic_orbit(&d, &BalanceSettings::default(), None).unwrap();
+            let s = crate::solve::run::solve(&sys, &caches).unwrap();
+            let r = &s.response;
+            for j in 0..r.meshes {
+                let sim = rms_ac(&r.column(&r.rel_acc, j));
+                let dev = o.rms_rel_acc_m_s2[j] / sim - 1.0;
+                assert!(dev.abs() < 0.006, "{rpm} rpm mesh {j}: {dev:+.5}");
+            }
+            let sim_loss = |k| crate::post::metrics::type_stats(r, k, 1.0).contact_loss;
+            let (ls, lr) = (
+                sim_loss(MeshKind::SunPlanet),
+                sim_loss(MeshKind::RingPlanet),
+            );
+            assert!(
+                (o.contact_loss_sun - ls).abs() < 0.03,
+                "{rpm} rpm sun loss {ls}"
+            );
+            assert!(
+                (o.contact_loss_ring - lr).abs() < 0.03,
+                "{rpm} rpm ring loss {lr}"
+            );
+            if rpm > 5000.0 {
+                assert!(ls > 0.05 && lr > 0.05, "{rpm} rpm: the case loses contact");
+            }
+        }
+    }
+
+    /// The shipped Table-2 modal set is refused: its twins are split (0.02–0.2 %) and its
+    /// m = 2 coupling mode has no twin, so in no frame do its equations repeat every mesh
+    /// cycle.
+    #[test]
+    fn split_twins_are_not_mesh_periodic() {
         let sys = samples::paper_l_ring_with(&[("ring.model", "\"modal\"")]);
         let d = crate::solve::run::equations(&sys, &Caches::new()).unwrap();
         let e = periodic_orbit(&d, &BalanceSettings::default(), None).unwrap_err();

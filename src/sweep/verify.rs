@@ -20,12 +20,13 @@
 //! A peak's speed is the vertex of the parabola through the highest sample and its two
 //! neighbours (sub-step resolution on a smooth resonance curve).
 //!
-//! **Nonlinear regime (rigid ring).** Where the meshes lose contact the peak leaves the linear
-//! map's speed. For a rigid ring the equations repeat every mesh cycle, so the scan also runs
-//! the harmonic balance of the full mesh law ([`crate::solve::balance`]) on the same speeds
-//! ([`balance_scan`]); where its orbits lose contact in a prediction's window, the speed
-//! checked is the balance's peak nearest the map's speed (the map's speed if the balance has
-//! no peak there), and the second check matches against that speed too.
+//! **Nonlinear regime.** Where the meshes lose contact the peak leaves the linear map's speed.
+//! Where the equations repeat every mesh cycle (a rigid ring, or a flexible ring whose modes
+//! come in exact twins, in the carrier frame) the scan also runs the harmonic balance of the
+//! full mesh law ([`crate::solve::balance`]) on the same speeds ([`balance_scan`]); where its
+//! orbits lose contact in a prediction's window, the speed checked is the balance's peak
+//! nearest the map's speed (the map's speed if the balance has no peak there), and the second
+//! check matches against that speed too.
 
 use std::fmt;
 use std::fmt::Write as _;
@@ -160,11 +161,11 @@ pub struct PredictionCheck {
     /// Largest contact-loss fraction of the scanned runs inside the prediction's window (0..=1:
     /// 0 means every mesh kept contact at every speed there, so the linear map applies).
     pub contact_loss_max: f64,
-    /// The harmonic balance's peak nearest the map's speed in the window (rigid ring only:
-    /// [`balance_scan`]), if the balance has one.
+    /// The harmonic balance's peak nearest the map's speed in the window ([`balance_scan`];
+    /// mesh-periodic equations only), if the balance has one.
     pub balance_peak: Option<SimPeak>,
     /// Largest contact-loss share of the balance's orbits in the window (NaN without a
-    /// balance, i.e. for a flexible ring).
+    /// balance: equations that are not mesh-periodic).
     pub balance_contact_loss: f64,
     /// Speeds of the window at which the balance found no periodic orbit.
     pub balance_failed: usize,
@@ -262,23 +263,7 @@ pub fn verify(
 ) -> Result<Verification, VerifyError> {
     check_settings(s)?;
     let map = ForcedMap::new(sys, s.harmonics, caches)?;
-    let in_range: Vec<ForcedRow> = map
-        .resonances
-        .iter()
-        .filter(|r| (s.from_rpm..=s.to_rpm).contains(&predicted_rpm(r)))
-        .cloned()
-        .collect();
-    // Shares and significance relative to the largest response inside the range.
-    let rmax = in_range.iter().map(|r| r.response_m).fold(0.0, f64::max);
-    let in_range: Vec<ForcedRow> = in_range
-        .into_iter()
-        .map(|mut r| {
-            r.response_share = if rmax > 0.0 { r.response_m / rmax } else { 0.0 };
-            r.significant = r.response_share >= SIGNIFICANT_SHARE;
-            r
-        })
-        .collect();
-    let share = |r: &ForcedRow| r.response_share;
+    let in_range = rows_in_range(&map, s);
     let significant: Vec<ForcedRow> = in_range.iter().filter(|r| r.significant).cloned().collect();
     let speeds = grid(&significant, s);
     let plan = if speeds.is_empty() {
@@ -294,63 +279,29 @@ pub fn verify(
     let allowed = s.tolerance.max(2.0 * s.step);
     let segments = segments(&speeds, s.step);
     let all_peaks = peaks(&speeds, &curves, &segments);
-    let balance = match (&plan, map.ring) {
-        (Some(plan), "rigid") => Some(balance_scan(plan, &segments, &pool)),
-        _ => None,
-    };
-    let balance_peaks = balance
+    let balance = plan
         .as_ref()
-        .map(|b| peaks(&speeds, &b.curves, &segments))
-        .unwrap_or_default();
+        .and_then(|plan| balance_scan(plan, &segments, &pool));
+    let scan = Scan {
+        speeds: &speeds,
+        contact_loss: &contact_loss,
+        orbits: &orbits,
+        peaks: &all_peaks,
+        balance: balance.as_ref(),
+        balance_peaks: balance
+            .as_ref()
+            .map(|b| peaks(&speeds, &b.curves, &segments))
+            .unwrap_or_default(),
+    };
     let predictions: Vec<PredictionCheck> = significant
         .into_iter()
-        .map(|p| {
-            let n = predicted_rpm(&p);
-            let loss = window_max(&speeds, &contact_loss, n, s.span);
-            let bal = balance.as_ref().map(|b| BalanceWindow {
-                peak: nearest(&balance_peaks, n, s.span),
-                contact_loss: window_max(&speeds, &b.contact_loss, n, s.span),
-                failed: speeds
-                    .iter()
-                    .zip(&b.contact_loss)
-                    .filter(|(v, c)| (*v - n).abs() <= s.span * n && c.is_nan())
-                    .count(),
-            });
-            let window: Vec<&String> = speeds
-                .iter()
-                .zip(&orbits)
-                .filter(|(v, _)| (*v - n).abs() <= s.span * n)
-                .map(|(_, o)| o)
-                .collect();
-            let nonperiodic = window
-                .iter()
-                .filter(|o| NONPERIODIC.iter().any(|k| k.as_str() == o.as_str()))
-                .count();
-            let mut c = prediction_check(p, &all_peaks, s, allowed, loss, bal);
-            c.nonperiodic_runs = nonperiodic;
-            c.window_runs = window.len();
-            c
-        })
+        .map(|p| scan.check(p, s, allowed))
         .collect();
-    let checked: Vec<(usize, u32, f64)> = predictions
-        .iter()
-        .map(|p| (p.prediction.mode, p.prediction.harmonic, p.checked_rpm))
-        .collect();
-    let candidates: Vec<(&ForcedRow, f64, f64)> = in_range
-        .iter()
-        .map(|r| {
-            let own = checked
-                .iter()
-                .find(|c| c.0 == r.mode && c.1 == r.harmonic)
-                .map_or(predicted_rpm(r), |c| c.2);
-            (r, share(r), own)
-        })
-        .filter(|&(_, sh, _)| sh >= MATCH_SHARE)
-        .collect();
+    let candidates = candidates(&in_range, &predictions);
     let peaks = all_peaks
-        .into_iter()
+        .iter()
         .filter(|p| p.share >= PEAK_SHARE)
-        .map(|p| peak_check(p, &candidates, allowed))
+        .map(|p| peak_check(p.clone(), &candidates, allowed))
         .collect();
     Ok(Verification {
         system: map.system.clone(),
@@ -369,6 +320,94 @@ pub fn verify(
         predictions,
         peaks,
     })
+}
+
+/// The map's rows whose predicted speed lies in the range, with their response shares and
+/// significance relative to the largest response inside the range.
+fn rows_in_range(map: &ForcedMap, s: &Settings) -> Vec<ForcedRow> {
+    let in_range: Vec<&ForcedRow> = map
+        .resonances
+        .iter()
+        .filter(|r| (s.from_rpm..=s.to_rpm).contains(&predicted_rpm(r)))
+        .collect();
+    let rmax = in_range.iter().map(|r| r.response_m).fold(0.0, f64::max);
+    in_range
+        .into_iter()
+        .map(|r| {
+            let mut r = r.clone();
+            r.response_share = if rmax > 0.0 { r.response_m / rmax } else { 0.0 };
+            r.significant = r.response_share >= SIGNIFICANT_SHARE;
+            r
+        })
+        .collect()
+}
+
+/// The rows a simulated peak may be matched by (response ≥ [`MATCH_SHARE`]): each with its
+/// share and the speed it is matched at (a checked prediction's [`PredictionCheck::checked_rpm`],
+/// else its predicted speed).
+fn candidates<'a>(
+    in_range: &'a [ForcedRow],
+    predictions: &[PredictionCheck],
+) -> Vec<(&'a ForcedRow, f64, f64)> {
+    in_range
+        .iter()
+        .filter(|r| r.response_share >= MATCH_SHARE)
+        .map(|r| {
+            let own = predictions
+                .iter()
+                .find(|c| c.prediction.mode == r.mode && c.prediction.harmonic == r.harmonic)
+                .map_or(predicted_rpm(r), |c| c.checked_rpm);
+            (r, r.response_share, own)
+        })
+        .collect()
+}
+
+/// What the scan gives per speed, for checking the predictions.
+struct Scan<'a> {
+    speeds: &'a [f64],
+    contact_loss: &'a [f64],
+    orbits: &'a [String],
+    peaks: &'a [SimPeak],
+    balance: Option<&'a Balanced>,
+    balance_peaks: Vec<SimPeak>,
+}
+
+impl Scan<'_> {
+    /// Whether `rpm` lies in the window ±span of `n`.
+    fn inside(rpm: f64, n: f64, span: f64) -> bool {
+        (rpm - n).abs() <= span * n
+    }
+
+    /// The check of prediction `p`: its window's contact loss, orbit classes and balance, and
+    /// the simulated peak nearest the speed checked.
+    fn check(&self, p: ForcedRow, s: &Settings, allowed: f64) -> PredictionCheck {
+        let n = predicted_rpm(&p);
+        let loss = window_max(self.speeds, self.contact_loss, n, s.span);
+        let bal = self.balance.map(|b| BalanceWindow {
+            peak: nearest(&self.balance_peaks, n, s.span),
+            contact_loss: window_max(self.speeds, &b.contact_loss, n, s.span),
+            failed: self
+                .speeds
+                .iter()
+                .zip(&b.contact_loss)
+                .filter(|(v, c)| Self::inside(**v, n, s.span) && c.is_nan())
+                .count(),
+        });
+        let window: Vec<&String> = self
+            .speeds
+            .iter()
+            .zip(self.orbits)
+            .filter(|(v, _)| Self::inside(**v, n, s.span))
+            .map(|(_, o)| o)
+            .collect();
+        let mut c = prediction_check(p, self.peaks, s, allowed, loss, bal);
+        c.nonperiodic_runs = window
+            .iter()
+            .filter(|o| NONPERIODIC.iter().any(|k| k.as_str() == o.as_str()))
+            .count();
+        c.window_runs = window.len();
+        c
+    }
 }
 
 fn check_settings(s: &Settings) -> Result<(), VerifyError> {
@@ -675,47 +714,57 @@ const SCAN_BALANCE: balance::BalanceSettings = balance::BalanceSettings {
 
 /// [`Balanced`] over the speeds of `plan`, each window (segment) in order of speed, every
 /// orbit started from the previous speed's (continuation; the first from the static
-/// equilibrium, and again after a speed without an orbit), the windows in parallel.
+/// equilibrium, and again after a speed without an orbit), the windows in parallel. `None`
+/// where the equations are not mesh-periodic ([`balance::BalanceError::NotMeshPeriodic`]: a
+/// flexible ring whose modes are not in exact twins).
 fn balance_scan(
     plan: &Plan,
     segments: &[std::ops::Range<usize>],
     pool: &rayon::ThreadPool,
-) -> Balanced {
+) -> Option<Balanced> {
     let caches = Caches::new();
-    let rows: Vec<Vec<(f64, f64, f64)>> = pool.install(|| {
+    let nan = (f64::NAN, f64::NAN, f64::NAN);
+    let rows: Vec<Vec<Option<(f64, f64, f64)>>> = pool.install(|| {
         segments
             .par_iter()
             .map(|r| {
                 let mut guess: Option<Vec<f64>> = None;
                 r.clone()
                     .map(|i| {
-                        let orbit = plan
+                        let Some(d) = plan
                             .resolve(i as u64)
                             .system
                             .ok()
                             .and_then(|sys| crate::solve::run::equations(&sys, &caches).ok())
-                            .and_then(|d| {
-                                balance::periodic_orbit(&d, &SCAN_BALANCE, guess.as_deref())
-                                    .ok()
-                                    .map(|o| (o, d))
-                            });
-                        guess = orbit.as_ref().map(|(o, _)| o.coefficients.clone());
-                        orbit.map_or((f64::NAN, f64::NAN, f64::NAN), |(o, d)| {
-                            orbit_values(&o, &d)
-                        })
+                        else {
+                            guess = None;
+                            return Some(nan);
+                        };
+                        match balance::periodic_orbit(&d, &SCAN_BALANCE, guess.as_deref()) {
+                            Ok(o) => {
+                                let v = orbit_values(&o, &d);
+                                guess = Some(o.coefficients);
+                                Some(v)
+                            }
+                            Err(balance::BalanceError::NotMeshPeriodic(_)) => None,
+                            Err(_) => {
+                                guess = None;
+                                Some(nan)
+                            }
+                        }
                     })
                     .collect()
             })
             .collect()
     });
-    let flat: Vec<(f64, f64, f64)> = rows.into_iter().flatten().collect();
-    Balanced {
+    let flat: Vec<(f64, f64, f64)> = rows.into_iter().flatten().collect::<Option<_>>()?;
+    Some(Balanced {
         curves: vec![
             ("acc-sun", flat.iter().map(|v| v.0).collect()),
             ("acc-ring", flat.iter().map(|v| v.1).collect()),
         ],
         contact_loss: flat.iter().map(|v| v.2).collect(),
-    }
+    })
 }
 
 /// Mean RMS relative acceleration of the sun and of the ring meshes (m/s²) and the larger
@@ -819,6 +868,13 @@ impl fmt::Display for Verification {
                 if p.found { "yes" } else { "NO" }
             )?;
         }
+        self.fmt_peaks(f)
+    }
+}
+
+impl Verification {
+    /// The text form's second part: the peaks with their nearest prediction, and the tally.
+    fn fmt_peaks(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         writeln!(
             f,
             "simulated peaks ≥ {:.0} % of their curve's maximum:",

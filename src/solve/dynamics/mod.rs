@@ -212,6 +212,29 @@ impl Dynamics {
     #[inline]
     pub fn mesh_state(&self, j: usize, t: f64, q: &[f64], v: &[f64]) -> MeshState {
         let m = &self.meshes[j];
+        let mut delta = 0.0;
+        let mut delta_dot = 0.0;
+        for &(i, g) in &m.g {
+            delta += g * q[i];
+            delta_dot += g * v[i];
+        }
+        if let (Some(r), MeshKind::RingPlanet) = (&self.ring, m.kind) {
+            for k in 0..r.modes.len() {
+                let (g, dg) = r.gradient(k, m.planet, t);
+                let i = r.first + k;
+                delta += g * q[i];
+                delta_dot += g * v[i] + dg * q[i];
+            }
+        }
+        self.mesh_law(j, t, delta, delta_dot)
+    }
+
+    /// The mesh law of mesh `j` at time `t` for its elastic deflection `g_dot_q` = g_jᵀ q
+    /// (m) and rate `g_dot_v` (m/s): stiffness, errors and their rates added, contact force,
+    /// meshing impact ([`Dynamics::mesh_state`] with the gradient products given).
+    #[inline]
+    pub fn mesh_law(&self, j: usize, t: f64, g_dot_q: f64, g_dot_v: f64) -> MeshState {
+        let m = &self.meshes[j];
         let tau = self.f_mesh * t - m.lag;
         let (k, e_te, de_te) = self.cycles[m.cycle].eval(tau);
         let mut e = e_te;
@@ -226,20 +249,8 @@ impl Dynamics {
             e += me;
             e_dot += dme * self.f_mesh;
         }
-        let mut delta = e;
-        let mut delta_dot = e_dot;
-        for &(i, g) in &m.g {
-            delta += g * q[i];
-            delta_dot += g * v[i];
-        }
-        if let (Some(r), MeshKind::RingPlanet) = (&self.ring, m.kind) {
-            for k in 0..r.modes.len() {
-                let (g, dg) = r.gradient(k, m.planet, t);
-                let i = r.first + k;
-                delta += g * q[i];
-                delta_dot += g * v[i] + dg * q[i];
-            }
-        }
+        let delta = e + g_dot_q;
+        let delta_dot = e_dot + g_dot_v;
         let (force, lost) = contact_force(k, m.c, delta, delta_dot, self.backlash);
         let mut impact = 0.0;
         if !m.impact.is_empty() && !lost {

@@ -154,7 +154,7 @@ fn rotating_state(
 /// η̇₁ = −mΩ_c η₂, η̇₂ = mΩ_c η₁ (cos m(θ − Ω_c t − θ_o) = cos m(θ − θ_o) cos mΩ_c t +
 /// sin m(θ − θ_o) sin mΩ_c t). A mode without a twin (or of order 0) does not turn. `None`
 /// for a rigid ring or a carrier at rest.
-pub(super) fn rotation_generator(d: &Dynamics) -> Option<Vec<(usize, usize, f64)>> {
+pub fn rotation_generator(d: &Dynamics) -> Option<Vec<(usize, usize, f64)>> {
     let r = d.ring.as_ref().filter(|r| r.omega_c != 0.0)?;
     let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
     let mut out = Vec::new();

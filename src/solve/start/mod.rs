@@ -109,7 +109,7 @@ use crate::solve::dynamics::{Dynamics, SolveError};
 use crate::solve::mean_modes::MeanModes;
 
 pub use lines::TRANSIENT_STIFFNESS_HARMONICS;
-pub use mean_state::TWIN_SPLIT;
+pub use mean_state::{TWIN_SPLIT, rotation_generator};
 pub use picard::{PICARD_CONTRACTION, PICARD_PRUNE, PICARD_STEPS};
 pub use transient::{ModeTransient, transient_time};
 
@@ -121,7 +121,7 @@ pub(in crate::solve) fn ring_rotation(d: &Dynamics) -> Option<Vec<(usize, usize,
 
 // The tests reach the contact bound and the rotation generator through `super::*`.
 #[cfg(test)]
-use {contact::lowest_deflection, mean_state::rotation_generator};
+use contact::lowest_deflection;
 
 use lines::Lines;
 use mean_state::MeanState;
