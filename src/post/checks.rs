@@ -14,6 +14,7 @@ use crate::model::geometry;
 use crate::model::lumped::{LumpedModel, MeshKind};
 use crate::model::ring::RingModeType;
 use crate::model::system::System;
+use crate::post::metrics;
 use crate::post::record::{RunOutput, Value};
 use crate::post::run::RunError;
 use crate::post::spectrum::amplitude_spectrum;
@@ -132,6 +133,65 @@ pub fn harmonic_response(sys: &System, caches: &Caches) -> Result<HarmonicCheck,
         f_mesh: d.f_mesh(),
         time_domain: got,
         frequency_domain: want,
+    })
+}
+
+/// The harmonic balance against the time integration at one speed: per mesh type the mean
+/// RMS relative acceleration (m/s²) and the contact-loss share (1) of each, and the largest
+/// relative difference of a single mesh's RMS relative acceleration.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BalanceCheck {
+    /// Sun speed (rpm).
+    pub speed_rpm: f64,
+    /// Mean RMS relative acceleration of the (sun, ring) meshes: balance.
+    pub balance_rms: [f64; 2],
+    /// The same from the time integration.
+    pub integration_rms: [f64; 2],
+    /// Contact-loss share of the (sun, ring) meshes: balance.
+    pub balance_loss: [f64; 2],
+    /// The same from the time integration.
+    pub integration_loss: [f64; 2],
+    /// Largest |balance/integration − 1| of a single mesh's RMS relative acceleration.
+    pub worst_mesh: f64,
+}
+
+/// [`BalanceCheck`] of `sys`: its periodic orbit by [`crate::solve::balance::periodic_orbit`]
+/// (default settings, from the static equilibrium) against its time integration
+/// ([`solve`]): two solutions of the same equations, the one in the frequency domain with the
+/// mesh law evaluated by the alternating frequency–time scheme, the other step by step.
+pub fn balance_against_integration(
+    sys: &System,
+    caches: &Caches,
+) -> Result<BalanceCheck, RunError> {
+    let Solved {
+        response: r,
+        dynamics: d,
+        ..
+    } = solve(sys, caches)?;
+    let o = crate::solve::balance::periodic_orbit(&d, &Default::default(), None)?;
+    let sim: Vec<f64> = (0..r.meshes)
+        .map(|j| metrics::rms_ac(&r.column(&r.rel_acc, j)))
+        .collect();
+    let kinds = [MeshKind::SunPlanet, MeshKind::RingPlanet];
+    let mean = |v: &[f64], k: MeshKind| {
+        let x: Vec<f64> = (0..r.meshes)
+            .filter(|&j| r.kinds[j] == k)
+            .map(|j| v[j])
+            .collect();
+        metrics::mean(&x)
+    };
+    let worst = sim
+        .iter()
+        .zip(&o.rms_rel_acc_m_s2)
+        .map(|(s, b)| (b / s - 1.0).abs())
+        .fold(0.0, f64::max);
+    Ok(BalanceCheck {
+        speed_rpm: d.speed_rpm(),
+        balance_rms: kinds.map(|k| mean(&o.rms_rel_acc_m_s2, k)),
+        integration_rms: kinds.map(|k| mean(&sim, k)),
+        balance_loss: [o.contact_loss_sun, o.contact_loss_ring],
+        integration_loss: kinds.map(|k| metrics::type_stats(&r, k, 1.0).contact_loss),
+        worst_mesh: worst,
     })
 }
 
@@ -300,4 +360,74 @@ pub fn nd_pair_rms(sys: &System, out: &RunOutput, m: u32) -> f64 {
         .map(|(_, v)| v * v)
         .sum::<f64>()
         .sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::samples;
+
+    /// The balance of `sys` at `rpm` against its integration, within `rel` on every mesh's RMS
+    /// relative acceleration and 0.03 on the contact-loss shares; returns the check.
+    fn agree(sys: &System, rel: f64) -> BalanceCheck {
+        let c = balance_against_integration(sys, &Caches::new()).unwrap();
+        assert!(c.worst_mesh < rel, "{c:?}");
+        for k in 0..2 {
+            assert!(
+                (c.balance_loss[k] - c.integration_loss[k]).abs() < 0.03,
+                "{c:?}"
+            );
+        }
+        c
+    }
+
+    /// Paper set, N = 3, rigid ring, fixed torque: at 1128 rpm every mesh keeps contact (the
+    /// linear time-periodic case), at 2780 and 5612 rpm the ring meshes lose contact for 12 %
+    /// and 34 % of the cycle. Measured: every mesh's RMS relative acceleration within 0.06 %,
+    /// 0.15 % and 0.18 %; ring contact-loss shares 0.1230 / 0.1250 and 0.3438 / 0.3438
+    /// (balance / integration). Bounds: 0.6 % (the integration's own step error at the default
+    /// step, docs/VALIDATION.md §9) and 0.03 of the cycle (the balance samples 512 instants,
+    /// the integration its steady window).
+    #[test]
+    fn rigid_balance_is_the_integration_with_and_without_contact_loss() {
+        for (rpm, loss) in [(1128.0, 0.0), (2780.0, 0.12), (5612.0, 0.34)] {
+            let speed = format!("{rpm}");
+            let sys = samples::paper_l_ring_with(&[
+                ("ring.model", "\"rigid\""),
+                ("operating.sun_speed_rpm", &speed),
+            ]);
+            let c = agree(&sys, 0.006);
+            assert!(
+                (c.integration_loss[1] - loss).abs() < 0.03,
+                "{rpm} rpm: {c:?}"
+            );
+        }
+    }
+
+    /// The fitted paper ring (built-in FE modes in exact twins) with its modal ring, N = 3: the
+    /// carrier-frame balance against the integration of the fixed-frame equations with moving
+    /// contact points, two formulations of one model. At 1128 rpm every mesh keeps contact,
+    /// at 6000 rpm the sun and ring meshes open for about 10 % and 13 % of the cycle.
+    /// Measured: within 0.24 % and 0.22 %; contact-loss shares 0.092 / 0.099 (sun) and
+    /// 0.125 / 0.129 (ring), balance / integration. Bounds as for the rigid ring.
+    #[test]
+    fn carrier_frame_balance_is_the_flexible_ring_integration() {
+        for rpm in [1128.0, 6000.0] {
+            let sets = vec![
+                ("operating.sun_speed_rpm".to_string(), format!("{rpm}")),
+                ("ring.model".to_string(), "\"modal\"".to_string()),
+            ];
+            let sys = System::from_toml_str_with_sets(
+                "paper-l-ring-fitted.toml",
+                samples::PAPER_L_RING_FITTED_TOML,
+                &sets,
+                &samples::embedded,
+            )
+            .unwrap();
+            let c = agree(&sys, 0.006);
+            if rpm > 5000.0 {
+                assert!(c.integration_loss.iter().all(|&l| l > 0.05), "{c:?}");
+            }
+        }
+    }
 }

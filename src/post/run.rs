@@ -30,6 +30,9 @@ pub enum RunError {
     /// The solver failed.
     #[error(transparent)]
     Solve(#[from] SolveError),
+    /// The harmonic balance failed.
+    #[error(transparent)]
+    Balance(#[from] crate::solve::balance::BalanceError),
 }
 
 /// Rim metrics of a flexible-ring run (the paper's Table 5 and Figs. 8–10).

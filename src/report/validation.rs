@@ -206,6 +206,7 @@ pub fn render() -> Result<Document, ValidationError> {
          merge into one peak at 1050 rpm, which the 10 rpm grid and 2 % modal damping do not \
          resolve.\n\n",
     );
+    balance(&mut t)?;
     let _ = writeln!(
         t.out,
         "\n---\n{} checks, {} outside tolerance.",
@@ -1469,6 +1470,93 @@ fn fitted_ring(t: &mut Table) {
         c.pattern_matches(),
     );
     t.text("\n");
+}
+
+/// §14: the harmonic balance against the time integration of the same equations: the rigid
+/// paper set and the fitted flexible ring (carrier frame), with and without contact loss.
+fn balance(t: &mut Table) -> Result<(), ValidationError> {
+    t.text(
+        "## 14. Harmonic balance against the time integration\n\n\
+         The periodic orbit of the full nonlinear mesh law by harmonic balance \
+         (`solve::balance`: 12 mesh harmonics, the mesh forces on 512 samples per cycle, Newton \
+         from the static equilibrium; docs/SOLVER.md) against the time integration of the same \
+         equations at the default step (`post::checks::balance_against_integration`): N = 3, \
+         fixed torque; the rigid paper set, and the reconstructed ring \
+         (`sweeps/systems/paper-l-ring-fitted.toml`, `ring.model = \"modal\"`) whose built-in FE \
+         modes come in exact twins, balanced in the carrier frame against the fixed-frame \
+         integration with moving contact points. Mean RMS relative acceleration of each mesh \
+         type, the largest difference of a single mesh, and the share of the cycle in which a \
+         mesh of the type is out of contact. Tolerance: 0.6 % on every mesh (the integration's \
+         step error, §9), 0.03 on the contact-loss shares.\n\n",
+    );
+    t.header(&[
+        "ring",
+        "rpm",
+        "sun: balance (m/s²)",
+        "sun: integration (m/s²)",
+        "ring: balance (m/s²)",
+        "ring: integration (m/s²)",
+        "largest mesh difference",
+        "contact loss sun (balance / integration)",
+        "contact loss ring (balance / integration)",
+        "source",
+        "status",
+    ]);
+    let cases = [
+        ("rigid", 1128.0),
+        ("rigid", 2780.0),
+        ("rigid", 5612.0),
+        ("fitted, modal", 1128.0),
+        ("fitted, modal", 6000.0),
+    ];
+    let rows: Vec<checks::BalanceCheck> = cases
+        .par_iter()
+        .map(|&(ring, rpm)| {
+            let speed = format!("{rpm:?}");
+            let sys = if ring == "rigid" {
+                paper(&[
+                    ("ring.model", s("rigid")),
+                    ("operating.sun_speed_rpm", speed),
+                ])
+            } else {
+                paper_text(
+                    samples::PAPER_L_RING_FITTED_TOML,
+                    &[
+                        ("ring.model", s("modal")),
+                        ("operating.sun_speed_rpm", speed),
+                    ],
+                )
+            };
+            checks::balance_against_integration(&sys, &Caches::new()).map_err(|e| {
+                ValidationError::Run {
+                    what: format!("harmonic balance, {ring} ring, {rpm} rpm"),
+                    source: e,
+                }
+            })
+        })
+        .collect::<Result<_, _>>()?;
+    for ((ring, _), c) in cases.iter().zip(rows) {
+        let loss = |k: usize| format!("{:.3} / {:.3}", c.balance_loss[k], c.integration_loss[k]);
+        let ok = c.worst_mesh <= 6e-3
+            && (0..2).all(|k| (c.balance_loss[k] - c.integration_loss[k]).abs() <= 0.03);
+        t.check(
+            &[
+                (*ring).to_string(),
+                format!("{:.0}", c.speed_rpm),
+                format!("{:.1}", c.balance_rms[0]),
+                format!("{:.1}", c.integration_rms[0]),
+                format!("{:.1}", c.balance_rms[1]),
+                format!("{:.1}", c.integration_rms[1]),
+                format!("{:.3} %", 100.0 * c.worst_mesh),
+                loss(0),
+                loss(1),
+                "same equations".into(),
+            ],
+            ok,
+        );
+    }
+    t.text("\n");
+    Ok(())
 }
 
 fn rigid_equals_modal(t: &mut Table) -> Result<(), ValidationError> {

@@ -596,120 +596,31 @@ fn orbit(
 mod tests {
     use super::*;
     use crate::model::samples;
-    use crate::post::metrics::rms_ac;
     use crate::solve::inputs::Caches;
-
-    /// The balance against the time integration of the same equations (paper set, N = 3,
-    /// rigid ring, fixed torque), mesh by mesh: at 1128 rpm every mesh keeps contact (the
-    /// linear time-periodic case), at 2780 and 5612 rpm the ring meshes lose contact for 12 %
-    /// and 34 % of the cycle. Measured: RMS relative accelerations within 0.06 %, 0.15 % and
-    /// 0.18 %; ring contact-loss shares 0.1230 / 0.1250 and 0.3438 / 0.3438 (balance /
-    /// integration). Bounds: 0.6 % (the integration's own step error at the default step,
-    /// docs/VALIDATION.md §9) and 0.03 of the cycle (the balance samples 512 instants, the
-    /// integration its steady window).
-    #[test]
-    fn balance_is_the_time_integration_with_and_without_contact_loss() {
-        let caches = Caches::new();
-        for (rpm, loss) in [(1128.0, 0.0), (2780.0, 0.12), (5612.0, 0.34)] {
-            let speed = format!("{rpm}");
-            let sys = samples::paper_l_ring_with(&[
-                ("ring.model", "\"rigid\""),
-                ("operating.sun_speed_rpm", &speed),
-            ]);
-            let d = crate::solve::run::equations(&sys, &caches).unwrap();
-            let o = periodic_orbit(&d, &BalanceSettings::default(), None).unwrap();
-            let s = crate::solve::run::solve(&sys, &caches).unwrap();
-            let r = &s.response;
-            for j in 0..r.meshes {
-                let sim = rms_ac(&r.column(&r.rel_acc, j));
-                let dev = o.rms_rel_acc_m_s2[j] / sim - 1.0;
-                assert!(dev.abs() < 0.006, "{rpm} rpm mesh {j}: {dev:+.5}");
-            }
-            let sim_loss = |k| crate::post::metrics::type_stats(r, k, 1.0).contact_loss;
-            let (ls, lr) = (
-                sim_loss(MeshKind::SunPlanet),
-                sim_loss(MeshKind::RingPlanet),
-            );
-            assert!(
-                (o.contact_loss_sun - ls).abs() < 0.03,
-                "{rpm} rpm sun loss {ls}"
-            );
-            assert!(
-                (o.contact_loss_ring - lr).abs() < 0.03,
-                "{rpm} rpm ring loss {lr}"
-            );
-            assert!(
-                (lr - loss).abs() < 0.03,
-                "{rpm} rpm: the case's ring loss {lr}"
-            );
-        }
-    }
-
-    /// The fitted paper ring (`sweeps/systems/paper-l-ring-fitted.toml`, built-in FE modes:
-    /// exact twins) at `rpm` with its modal ring.
-    fn fitted(rpm: f64) -> crate::model::system::System {
-        let sets = vec![
-            ("operating.sun_speed_rpm".to_string(), format!("{rpm}")),
-            ("ring.model".to_string(), "\"modal\"".to_string()),
-        ];
-        crate::model::system::System::from_toml_str_with_sets(
-            "paper-l-ring-fitted.toml",
-            samples::PAPER_L_RING_FITTED_TOML,
-            &sets,
-            &samples::embedded,
-        )
-        .unwrap()
-    }
-
-    /// The carrier-frame balance of the flexible ring against the integration of the
-    /// fixed-frame equations with moving contact points (the fitted paper ring, N = 3, its
-    /// ring modes up to 3 kHz): two formulations of one model. At 1128 rpm every mesh keeps
-    /// contact, at 6000 rpm the sun and ring meshes open for about 10 % and 13 % of the cycle.
-    /// Measured: RMS relative accelerations within 0.24 % (1128 rpm) and 0.22 % (6000 rpm);
-    /// contact-loss shares 0.092 / 0.099 (sun) and 0.125 / 0.129 (ring), balance /
-    /// integration. Bounds as for the rigid ring: 0.6 % and 0.03.
-    #[test]
-    fn carrier_frame_balance_is_the_flexible_ring_integration() {
-        let caches = Caches::new();
-        for rpm in [1128.0, 6000.0] {
-            let sys = fitted(rpm);
-            let d = crate::solve::run::equations(&sys, &caches).unwrap();
-            assert!(d.ring().is_some());
-            let o = periodic_orbit(&d, &BalanceSettings::default(), None).unwrap();
-            let s = crate::solve::run::solve(&sys, &caches).unwrap();
-            let r = &s.response;
-            for j in 0..r.meshes {
-                let sim = rms_ac(&r.column(&r.rel_acc, j));
-                let dev = o.rms_rel_acc_m_s2[j] / sim - 1.0;
-                assert!(dev.abs() < 0.006, "{rpm} rpm mesh {j}: {dev:+.5}");
-            }
-            let sim_loss = |k| crate::post::metrics::type_stats(r, k, 1.0).contact_loss;
-            let (ls, lr) = (
-                sim_loss(MeshKind::SunPlanet),
-                sim_loss(MeshKind::RingPlanet),
-            );
-            assert!(
-                (o.contact_loss_sun - ls).abs() < 0.03,
-                "{rpm} rpm sun loss {ls}"
-            );
-            assert!(
-                (o.contact_loss_ring - lr).abs() < 0.03,
-                "{rpm} rpm ring loss {lr}"
-            );
-            if rpm > 5000.0 {
-                assert!(ls > 0.05 && lr > 0.05, "{rpm} rpm: the case loses contact");
-            }
-        }
-    }
 
     /// The shipped Table-2 modal set is refused: its twins are split (0.02–0.2 %) and its
     /// m = 2 coupling mode has no twin, so in no frame do its equations repeat every mesh
-    /// cycle.
+    /// cycle. (The balance against the integration: `post::checks`' tests and
+    /// docs/VALIDATION.md §14.)
     #[test]
     fn split_twins_are_not_mesh_periodic() {
         let sys = samples::paper_l_ring_with(&[("ring.model", "\"modal\"")]);
         let d = crate::solve::run::equations(&sys, &Caches::new()).unwrap();
         let e = periodic_orbit(&d, &BalanceSettings::default(), None).unwrap_err();
         assert!(matches!(e, BalanceError::NotMeshPeriodic(_)), "{e}");
+    }
+
+    /// Too few samples for the harmonics is refused before any work.
+    #[test]
+    fn resolution_is_checked() {
+        let sys = samples::paper_l_ring_with(&[("ring.model", "\"rigid\"")]);
+        let d = crate::solve::run::equations(&sys, &Caches::new()).unwrap();
+        let s = BalanceSettings {
+            harmonics: 8,
+            samples: 20,
+            ..BalanceSettings::default()
+        };
+        let e = periodic_orbit(&d, &s, None).unwrap_err();
+        assert!(matches!(e, BalanceError::Resolution { .. }), "{e}");
     }
 }

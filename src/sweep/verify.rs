@@ -702,7 +702,7 @@ struct Balanced {
 
 /// Settings of the scan's balance: 8 harmonics on 256 samples (the contact-loss orbits of
 /// the paper set's rigid ring, 12 % and 34 % of the cycle open, are within 0.2 % of the
-/// integration at 12 harmonics, `solve::balance` tests), residual 1e-7 of the load (a
+/// integration at 12 harmonics, docs/VALIDATION.md §14), residual 1e-7 of the load (a
 /// piecewise-linear Newton can stall near 1e-5 where a sample switches contact), 30
 /// iterations.
 const SCAN_BALANCE: balance::BalanceSettings = balance::BalanceSettings {
