@@ -25,6 +25,7 @@ use gearsweep::model::samples;
 use gearsweep::model::system::System;
 use gearsweep::post::record::OutputOptions;
 use gearsweep::post::run::simulate;
+use gearsweep::rng::SplitMix64;
 use gearsweep::solve::dynamics::Dynamics;
 use gearsweep::solve::inputs::{Caches, PEM_SAMPLES, cycle_tables};
 use gearsweep::solve::integrate::{self, Rk4};
@@ -140,16 +141,6 @@ fn reference(n: usize, ring: &str) -> System {
 fn dynamics_of(sys: &System, caches: &Caches) -> (Dynamics, integrate::Plan) {
     let p = prepare(sys, caches).expect("prepare");
     (p.dynamics, p.plan)
-}
-
-/// SplitMix64 (Steele, Lea & Flood 2014) mapped to [0, 1).
-fn uniform(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64
 }
 
 fn main() {
@@ -273,8 +264,8 @@ fn main() {
         },
     );
     let (table, _) = cycle_tables(&sys, &caches).expect("tables");
-    let mut seed = 12_345u64;
-    let taus: Vec<f64> = (0..1024).map(|_| 100.0 * uniform(&mut seed)).collect();
+    let mut rng = SplitMix64::new(12_345);
+    let taus: Vec<f64> = (0..1024).map(|_| 100.0 * rng.next_unit()).collect();
     b.run(
         "mesh stiffness eval (table, per call)",
         "ns",

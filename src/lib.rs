@@ -9,7 +9,7 @@
 //! against: [`model::reference`].
 //!
 //! Layers, each using only those before it (imports point downward only): [`source`] (input
-//! locations) → [`model`] (geometry, stiffness, lumped assembly; no I/O) → [`solve`] (modal analysis,
+//! locations; with [`rng`], the SplitMix64 generator, a base every layer may use) → [`model`] (geometry, stiffness, lumped assembly; no I/O) → [`solve`] (modal analysis,
 //! integration) → [`post`] (what a run yields) → [`sweep`] (spec, plan, runner, Parquet store)
 //! → [`report`] (figures from a dataset, the validation document) → [`cli`]. See
 //! `docs/ARCHITECTURE.md` and `docs/SWEEPS.md`.
@@ -18,6 +18,7 @@ pub mod cli;
 pub mod model;
 pub mod post;
 pub mod report;
+pub mod rng;
 pub mod solve;
 pub mod source;
 pub mod sweep;

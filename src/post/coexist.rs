@@ -39,6 +39,7 @@ use crate::model::system::System;
 use crate::post::orbit::{self, Orbit, OrbitKind, OrbitOptions};
 use crate::post::record::{OutputOptions, RunOutput};
 use crate::post::run::{RunError, reduce};
+use crate::rng::SplitMix64;
 use crate::solve::integrate;
 use crate::solve::run::{Caches, Handover, Solved, prepare, prepare_from};
 use crate::solve::start::linear_start;
@@ -122,21 +123,6 @@ struct Reached {
     output: RunOutput,
 }
 
-/// SplitMix64 (Steele, Lea & Flood, "Fast splittable pseudorandom number generators",
-/// OOPSLA 2014): uniform in [−1, 1].
-struct Jitter(u64);
-
-impl Jitter {
-    fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    }
-}
-
 /// The starts of a probe of `system`: (name, state at mesh phase 0).
 pub fn starts(
     system: &System,
@@ -160,16 +146,16 @@ pub fn starts(
         ("rest".to_string(), rest),
         ("linear".to_string(), linear.clone()),
     ];
-    let mut jitter = Jitter(opts.seed);
+    let mut jitter = SplitMix64::new(opts.seed);
     let n = opts.perturbed;
     for k in 1..=n {
         let f = 1.0 + (PERTURBATION_MAX_FACTOR - 1.0) * k as f64 / n as f64;
         let mut h = linear.clone();
         for (x, x0) in h.q.iter_mut().zip(&q0) {
-            *x = x0 + f * (1.0 + PERTURBATION_JITTER * jitter.next()) * (*x - x0);
+            *x = x0 + f * (1.0 + PERTURBATION_JITTER * jitter.next_signed()) * (*x - x0);
         }
         for x in h.dq_dtheta.iter_mut() {
-            *x *= f * (1.0 + PERTURBATION_JITTER * jitter.next());
+            *x *= f * (1.0 + PERTURBATION_JITTER * jitter.next_signed());
         }
         out.push((format!("perturbed-{k}"), h));
     }

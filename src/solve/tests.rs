@@ -4,6 +4,7 @@
 
 use crate::model::lumped::{Dofs, LumpedModel, MeshKind};
 use crate::model::samples;
+use crate::rng::SplitMix64;
 use crate::solve::assemble::assemble;
 use crate::solve::dynamics::Dynamics;
 use crate::solve::dynamics::mesh::MeshState;
@@ -28,16 +29,6 @@ fn paper(sets: &[(&str, &str)]) -> Dynamics {
     assemble(&sys, s, r, modes.as_deref()).unwrap()
 }
 
-/// SplitMix64 (Steele, Lea & Flood 2014) mapped to [−1, 1).
-fn uniform(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-}
-
 /// The cached hot path (`eval_time` + `accel_with`) gives the accelerations and mesh states
 /// of the direct evaluation (`accel`, one `sin_cos` per term) to round-off, on the flexible
 /// ring with every time-only term switched on (eccentricities, mesh error, meshing impact,
@@ -51,17 +42,17 @@ fn cached_time_terms_equal_the_direct_evaluation() {
     let n = d.n;
     let m = d.meshes.len();
     let mut tt = d.time_terms();
-    let mut seed = 7u64;
+    let mut rng = SplitMix64::new(7);
     let (mut a0, mut a1) = (vec![0.0; n], vec![0.0; n]);
     let (mut s0, mut s1) = (vec![MeshState::default(); m], vec![MeshState::default(); m]);
     let mut lost = 0;
     for i in 0..200 {
-        let t = 1.234e-4 * i as f64 + 0.37 * uniform(&mut seed).abs();
+        let t = 1.234e-4 * i as f64 + 0.37 * rng.next_signed().abs();
         let q: Vec<f64> = q0
             .iter()
-            .map(|x| x * (1.0 + 2.0 * uniform(&mut seed)))
+            .map(|x| x * (1.0 + 2.0 * rng.next_signed()))
             .collect();
-        let v: Vec<f64> = (0..n).map(|_| 1e-3 * uniform(&mut seed)).collect();
+        let v: Vec<f64> = (0..n).map(|_| 1e-3 * rng.next_signed()).collect();
         d.accel(t, &q, &v, &mut a0, &mut s0);
         d.eval_time(t, &mut tt);
         d.accel_with(&tt, &q, &v, &mut a1, &mut s1);

@@ -1,17 +1,11 @@
 //! Counter-based random numbers for seeded sampling.
 //!
-//! Owns: SplitMix64 (Steele, Lea & Flood 2014, "Fast splittable pseudorandom number
-//! generators") used as a stateless mixing function, so the draw of sample `s` of key `k` is
+//! Owns: the crate's SplitMix64 output function ([`crate::rng`]) used as a stateless mixing
+//! function, so the draw of sample `s` of key `k` is
 //! a pure function of (seed, k, s, draw) and any run index can be generated alone, in any
 //! order, on any shard. Normal deviates by Box–Muller, truncated by rejection.
 
-/// One SplitMix64 output step applied to `x`.
-pub fn splitmix64(mut x: u64) -> u64 {
-    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    x ^ (x >> 31)
-}
+pub use crate::rng::splitmix64;
 
 /// Mix two words into one (order-sensitive).
 pub fn mix(a: u64, b: u64) -> u64 {
@@ -54,19 +48,6 @@ pub fn truncated_normal(stream: u64, sample: u64, mean: f64, std: f64, tol: f64)
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn splitmix_reference_values() {
-        // SplitMix64 seeded with 0: first outputs of the reference implementation.
-        let mut s: u64 = 0;
-        let mut next = || {
-            let r = splitmix64(s);
-            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            r
-        };
-        assert_eq!(next(), 0xE220_A839_7B1D_CDAF);
-        assert_eq!(next(), 0x6E78_9E6A_A1B9_65F4);
-    }
 
     #[test]
     fn moments_and_truncation() {

@@ -19,6 +19,7 @@
 use faer::{Mat, Par, Side};
 
 use super::assemble::Band;
+use crate::rng::{self, SplitMix64};
 
 /// Change of each wanted eigenvalue between two blocks, relative to the largest wanted one,
 /// that counts as converged, on top of a round-off floor of 100 ε max K_ii/M_ii: 10⁻¹⁰ is
@@ -108,19 +109,10 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
-/// Deterministic start vectors in [−1, 1] (SplitMix64).
+/// Deterministic start vectors in [−1, 1) (SplitMix64 from the state `seed`·γ).
 fn start_vector(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    (0..n)
-        .map(|_| {
-            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = s;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        })
-        .collect()
+    let mut g = SplitMix64::new(seed.wrapping_mul(rng::GAMMA));
+    (0..n).map(|_| g.next_signed()).collect()
 }
 
 /// An M-orthonormal basis q₀, q₁, … with M qᵢ kept, and the Gram–Schmidt coefficients of
