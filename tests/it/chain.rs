@@ -4,14 +4,12 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
-use std::process::{Command, Stdio};
 use std::time::Duration;
 
 use arrow::array::{Array, Float64Array, Int64Array, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use crate::common::*;
-use crate::sweep::{CHEAP, runs_rows, s, status_json, sweep_file};
 
 /// One runs row, the columns these tests read.
 #[derive(Debug, Clone, PartialEq)]
@@ -85,16 +83,6 @@ fn rows(dir: &Path) -> BTreeMap<i64, Row> {
         }
     }
     out
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
 /// A cheap chained sweep: N = 3 and 5, `n` speeds from 3000 rpm in 100 rpm steps, both ways.
@@ -330,18 +318,10 @@ fn kill_9_during_a_chained_sweep_resumes_bit_identical() {
     // Five kill moments, each a share of the uninterrupted run's time (each attempt resumes
     // what the last left: together 60 % of the work at most, so every attempt is cut short).
     for (attempt, frac) in [6u64, 9, 12, 15, 18].into_iter().enumerate() {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_gearsweep"))
-            .args(["run", s(&f), "--out", s(&out_dir), "--threads", "2", "-q"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(Duration::from_millis((ref_ms * frac / 100).max(5)));
-        if child.try_wait().unwrap().is_none() {
-            child.kill().unwrap(); // SIGKILL
+        let args = ["run", s(&f), "--out", s(&out_dir), "--threads", "2", "-q"];
+        if run_killed_after(&args, Duration::from_millis((ref_ms * frac / 100).max(5))) {
             kills += 1;
         }
-        child.wait().unwrap();
         let got = if out_dir.join("runs").exists() {
             runs_rows(&out_dir)
         } else {

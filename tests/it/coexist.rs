@@ -1,7 +1,6 @@
 //! `gearsweep simulate --coexist`: the coexistence probe through the real binary.
 
 use crate::common::*;
-use crate::sweep::s;
 
 const RIGID_N3: [&str; 8] = [
     "--planets",

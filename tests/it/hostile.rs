@@ -118,10 +118,6 @@ fn strs(v: &[&str]) -> Vec<String> {
     v.iter().map(|s| s.to_string()).collect()
 }
 
-fn paper() -> String {
-    system("paper-l-ring.toml").display().to_string()
-}
-
 /// A sweep-file case: the body below the `name` and `system` lines, the marker of the line the
 /// error must name, its key and a fragment of its rule.
 struct SweepCase {
@@ -400,7 +396,11 @@ const SWEEP_CASES: &[SweepCase] = &[
 fn hostile_sweep_files_are_refused_with_file_line_key_and_rule() {
     let dir = tempfile::tempdir().unwrap();
     for (i, c) in SWEEP_CASES.iter().enumerate() {
-        let text = format!("name = \"hostile\"\nsystem = \"{}\"\n{}", paper(), c.body);
+        let text = format!(
+            "name = \"hostile\"\nsystem = \"{}\"\n{}",
+            paper_file(),
+            c.body
+        );
         let f = write(dir.path(), &format!("case-{i}.toml"), &text);
         let what = format!("sweep case {i} ({})", c.body.trim());
         let out = dir.path().join(format!("out-{i}"));
@@ -437,7 +437,11 @@ fn hostile_sweep_headers_and_base_system_paths_are_refused() {
         )
     };
     // No `name`.
-    let f = write(d, "noname.toml", &format!("system = \"{}\"\n", paper()));
+    let f = write(
+        d,
+        "noname.toml",
+        &format!("system = \"{}\"\n", paper_file()),
+    );
     assert_refused(
         &plan(&f),
         "no name",
@@ -495,7 +499,7 @@ fn hostile_sweep_headers_and_base_system_paths_are_refused() {
     // Nesting deep enough to overflow a recursive parser's stack.
     let deep = format!(
         "name = \"x\"\nsystem = \"{}\"\n[set]\n\"operating.sun_speed_rpm\" = {}{}\n",
-        paper(),
+        paper_file(),
         "[".repeat(100_000),
         "]".repeat(100_000)
     );
@@ -839,7 +843,7 @@ fn two_runs(dir: &Path) -> PathBuf {
         "two.toml",
         &format!(
             "name = \"two\"\nsystem = \"{}\"\n[axes]\n\"operating.sun_speed_rpm\" = [1000.0, 2000.0]\n[output]\nbatch_size = 2\n",
-            paper()
+            paper_file()
         ),
     )
 }
@@ -851,7 +855,7 @@ fn trillion(dir: &Path) -> PathBuf {
         "trillion.toml",
         &format!(
             "name = \"trillion\"\nsystem = \"{}\"\n[axes]\n\"operating.sun_speed_rpm\" = {{ from = 1001, to = 2000, step = 1 }}\n\"operating.power_kw\" = {{ from = 1001, to = 2000, step = 1 }}\n\"supports.sun_bearing_n_per_m\" = {{ from = 100000001, to = 100001000, step = 1 }}\n\"supports.planet_bearing_n_per_m\" = {{ from = 100000001, to = 100001000, step = 1 }}\n",
-            paper()
+            paper_file()
         ),
     )
 }
@@ -1185,7 +1189,7 @@ fn integer_ranges_beyond_float_precision_plan_every_value() {
         "big-int.toml",
         &format!(
             "name = \"bigint\"\nsystem = \"{}\"\n[axes]\n\"solver.steps_per_mesh_cycle\" = {{ from = 9223372036854775800, to = 9223372036854775807, step = 1 }}\n",
-            paper()
+            paper_file()
         ),
     );
     let e = run_case(
@@ -1209,7 +1213,7 @@ fn suspicious_runs_are_flagged_and_invalid_ones_fail_with_a_reason() {
         "odd.toml",
         &format!(
             "name = \"odd\"\nsystem = \"{}\"\n[axes]\n\"solver.transient_decay\" = [1e-3, 1e-12]\n\"planets.count\" = [3, 0]\n[output]\nbatch_size = 4\n",
-            paper()
+            paper_file()
         ),
     );
     let out = d.join("out");

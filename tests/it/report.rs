@@ -14,10 +14,6 @@ use crate::common::*;
 /// Coarse solver settings (as in tests/it/sweep.rs): the tests exercise the report, not accuracy.
 const CHEAP: &str = "\"solver.transient_decay\" = 0.5\n\"solver.steps_per_mesh_cycle\" = 8\n\"solver.steps_per_mode_period\" = 3\n";
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// Write a sweep on the paper set and run it into `dir/name`; returns the dataset folder.
 fn run_sweep(dir: &Path, name: &str, body: &str) -> PathBuf {
     run_sweep_of(dir, name, &system("paper-l-ring.toml"), body)

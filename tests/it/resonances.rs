@@ -525,17 +525,13 @@ fn verify_settings_are_checked() {
 /// 3 f_c on one of its two lines.
 #[test]
 fn carrier_frame_report() {
-    let p = system("paper-l-ring.toml");
-    let v = run_json(&[
-        "resonances",
-        p.to_str().unwrap(),
+    let v = map(&[
         "--planets",
         "3",
         "--ring",
         "modal",
         "--convention",
         "carrier-frame",
-        "--json",
     ]);
     assert_eq!(v["ring_twins"], 8);
     let s = &v["at_speed"];

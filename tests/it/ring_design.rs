@@ -16,10 +16,6 @@ use crate::common::*;
 /// solver's accuracy.
 const CHEAP: &str = "\"solver.transient_decay\" = 0.5\n\"solver.steps_per_mesh_cycle\" = 8\n\"solver.steps_per_mode_period\" = 3\n";
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// The runs table read back with the parquet crate: per run id the float columns asked for.
 fn runs_table(data: &Path, cols: &[&str]) -> HashMap<String, Vec<f64>> {
     let mut out = HashMap::new();

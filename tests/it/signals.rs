@@ -6,7 +6,6 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use crate::common::*;
-use crate::sweep::{CHEAP, runs_rows, s, spectra_rows, status_json, sweep_file};
 
 /// The `N computed now` of `run`'s summary line.
 fn computed_now(stdout: &str) -> usize {

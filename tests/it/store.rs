@@ -22,30 +22,10 @@ fn sweep(dir: &Path, name: &str, batch: u64) -> PathBuf {
         dir,
         name,
         &format!(
-            "name = \"store\"\nsystem = \"{}\"\n[axes]\n\"operating.sun_speed_rpm\" = {{ from = 3100, to = 4200, step = 100 }}\n[set]\n\"solver.transient_decay\" = 0.5\n\"solver.steps_per_mesh_cycle\" = 8\n\"solver.steps_per_mode_period\" = 3\n[output]\ntimeseries = true\ntimeseries_decimation = 16\nbatch_size = {batch}\n",
+            "name = \"store\"\nsystem = \"{}\"\n[axes]\n\"operating.sun_speed_rpm\" = {{ from = 3100, to = 4200, step = 100 }}\n{CHEAP}[output]\ntimeseries = true\ntimeseries_decimation = 16\nbatch_size = {batch}\n",
             system("paper-l-ring.toml").display()
         ),
     )
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn ok(args: &[&str]) -> String {
-    let o = run(args);
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn status(dir: &Path, extra: &[&str]) -> serde_json::Value {
-    let mut a = vec!["status", s(dir), "--json"];
-    a.extend_from_slice(extra);
-    run_json(&a)
 }
 
 /// Row key: (grid_index, channel, planet); runs rows have channel "" and planet 0.
@@ -230,7 +210,7 @@ fn compact_of_overlapping_parts_keeps_every_run_once() {
         for d in TABLES.iter().chain(&[".checksums"]) {
             copy_dir(&b.join(d), &a.join(d));
         }
-        let st = status(&a, &[]);
+        let st = status_json(&a, &[]);
         assert!(st["duplicate_rows"].as_u64().unwrap() > 0, "{st}");
         assert_eq!(st["complete"], false, "{st}");
         assert!(
@@ -244,7 +224,7 @@ fn compact_of_overlapping_parts_keeps_every_run_once() {
         );
         ok(&["compact", s(&a), "--target-rows", "10"]);
         assert_eq!(all_rows(&a), want, "batch {mine} with {theirs}");
-        let st = status(&a, &["--verify"]);
+        let st = status_json(&a, &["--verify"]);
         assert_eq!(st["complete"], true, "{st}");
         assert_eq!(st["duplicate_rows"], 0, "{st}");
     }
@@ -261,7 +241,7 @@ fn stray_files_are_reported_and_moved_out_by_compact() {
     std::fs::copy(&runs[1], r.join("runs/backup-2026.parquet")).unwrap();
     let sp = part_files(&r, "spectra");
     std::fs::copy(&sp[0], r.join("spectra/part-s0-b0-g0-3.parquet")).unwrap();
-    let st = status(&r, &[]);
+    let st = status_json(&r, &[]);
     let mut stray: Vec<String> = st["stray_files"]
         .as_array()
         .unwrap()
@@ -296,7 +276,7 @@ fn stray_files_are_reported_and_moved_out_by_compact() {
     let out = ok(&["compact", s(&r)]);
     assert!(out.contains("moved stray file"), "{out}");
     assert_eq!(all_rows(&r), want);
-    assert_eq!(status(&r, &[])["complete"], true);
+    assert_eq!(status_json(&r, &[])["complete"], true);
     let q = std::fs::read_dir(r.join(".quarantine")).unwrap().count();
     assert_eq!(q, 4, "the stray files are kept in .quarantine/");
 }
@@ -322,7 +302,7 @@ fn deleted_and_truncated_parts_of_every_table_are_found_and_recomputed() {
     copy_dir(&r, &c);
     damage(&r);
     damage(&c);
-    let st = status(&r, &[]);
+    let st = status_json(&r, &[]);
     assert_eq!(st["complete"], false, "{st}");
     assert_eq!(st["missing"], 6, "{st}");
     for t in ["spectra", "timeseries"] {
@@ -352,7 +332,7 @@ fn deleted_and_truncated_parts_of_every_table_are_found_and_recomputed() {
     for d in [&r, &c] {
         ok(&["run", s(&f), "--out", s(d), "-q"]);
         assert_eq!(all_rows(d), want);
-        assert_eq!(status(d, &["--verify"])["complete"], true);
+        assert_eq!(status_json(d, &["--verify"])["complete"], true);
     }
 }
 
@@ -374,7 +354,7 @@ fn a_flipped_bit_is_found_by_the_checksum_and_recomputed() {
     flip(&part_files(&r, "spectra")[4]);
     let c = dir.path().join("c");
     copy_dir(&r, &c);
-    let st = status(&r, &["--verify"]);
+    let st = status_json(&r, &["--verify"]);
     assert_eq!(st["verified"], "blake3");
     let damaged = st["damaged"].as_array().unwrap();
     assert_eq!(damaged.len(), 2, "{st}");
@@ -391,7 +371,7 @@ fn a_flipped_bit_is_found_by_the_checksum_and_recomputed() {
     for d in [&r, &c] {
         ok(&["run", s(&f), "--out", s(d), "-q"]);
         assert_eq!(all_rows(d), want);
-        assert_eq!(status(d, &["--verify"])["complete"], true);
+        assert_eq!(status_json(d, &["--verify"])["complete"], true);
     }
 }
 
@@ -431,5 +411,5 @@ fn disk_full_then_resume_equals_the_uninterrupted_run() {
     }
     ok(&["run", s(&f), "--out", s(&out), "-q"]);
     assert_eq!(all_rows(&out), want);
-    assert_eq!(status(&out, &["--verify"])["complete"], true);
+    assert_eq!(status_json(&out, &["--verify"])["complete"], true);
 }

@@ -2,147 +2,13 @@
 //! Parquet read back with the parquet crate's Arrow reader.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use arrow::array::{Array, Int64Array, RecordBatch, StringArray};
 use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 use crate::common::*;
-
-fn paper() -> String {
-    system("paper-l-ring.toml").display().to_string()
-}
-
-/// A sweep file in `dir` with the paper system as base.
-pub(crate) fn sweep_file(dir: &Path, name: &str, body: &str) -> PathBuf {
-    write(
-        dir,
-        name,
-        &format!("name = \"{name}\"\nsystem = \"{}\"\n{body}", paper()),
-    )
-}
-
-pub(crate) fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn read_batches(path: &Path) -> (Vec<RecordBatch>, Vec<(String, String)>) {
-    let f = std::fs::File::open(path).unwrap();
-    let b = ParquetRecordBatchReaderBuilder::try_new(f).unwrap();
-    let kv = b
-        .metadata()
-        .file_metadata()
-        .key_value_metadata()
-        .map(|v| {
-            v.iter()
-                .map(|k| (k.key.clone(), k.value.clone().unwrap_or_default()))
-                .collect()
-        })
-        .unwrap_or_default();
-    (b.build().unwrap().map(|r| r.unwrap()).collect(), kv)
-}
-
-fn parts(dir: &Path, table: &str) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir.join(table))
-        .map(|rd| {
-            rd.map(|e| e.unwrap().path())
-                .filter(|p| p.extension().is_some_and(|e| e == "parquet"))
-                .collect()
-        })
-        .unwrap_or_default();
-    v.sort();
-    v
-}
-
-/// grid_index → (every column but the execution columns `shard`, `wall_time_s` and
-/// `finished_at`, as text) over all runs parts;
-/// panics on a duplicate grid index.
-pub(crate) fn runs_rows(dir: &Path) -> BTreeMap<i64, String> {
-    let mut out = BTreeMap::new();
-    for p in parts(dir, "runs") {
-        let (batches, _) = read_batches(&p);
-        for b in batches {
-            let gi = b
-                .column_by_name("grid_index")
-                .unwrap()
-                .as_any()
-                .downcast_ref::<Int64Array>()
-                .unwrap()
-                .clone();
-            for r in 0..b.num_rows() {
-                let mut row = String::new();
-                for (f, c) in b.schema().fields().iter().zip(b.columns()) {
-                    if gearsweep::sweep::tables::EXECUTION_COLUMNS.contains(&f.name().as_str()) {
-                        continue;
-                    }
-                    row.push_str(&format!("{}={:?};", f.name(), c.slice(r, 1)));
-                }
-                let g = gi.value(r);
-                assert!(
-                    out.insert(g, row).is_none(),
-                    "grid index {g} appears twice ({})",
-                    p.display()
-                );
-            }
-        }
-    }
-    out
-}
-
-/// (grid_index, channel, planet) → row text over all spectra parts; panics on duplicates.
-pub(crate) fn spectra_rows(dir: &Path) -> BTreeMap<(i64, String, i64), String> {
-    let mut out = BTreeMap::new();
-    for p in parts(dir, "spectra") {
-        for b in read_batches(&p).0 {
-            let gi = b
-                .column_by_name("grid_index")
-                .unwrap()
-                .as_any()
-                .downcast_ref::<Int64Array>()
-                .unwrap()
-                .clone();
-            let ch = b
-                .column_by_name("channel")
-                .unwrap()
-                .as_any()
-                .downcast_ref::<StringArray>()
-                .unwrap()
-                .clone();
-            let pl = b
-                .column_by_name("planet")
-                .unwrap()
-                .as_any()
-                .downcast_ref::<Int64Array>()
-                .unwrap()
-                .clone();
-            for r in 0..b.num_rows() {
-                let row: String = b
-                    .columns()
-                    .iter()
-                    .map(|c| format!("{:?};", c.slice(r, 1)))
-                    .collect();
-                let k = (gi.value(r), ch.value(r).to_string(), pl.value(r));
-                assert!(
-                    out.insert(k.clone(), row).is_none(),
-                    "spectra row {k:?} twice"
-                );
-            }
-        }
-    }
-    out
-}
-
-pub(crate) fn status_json(dir: &Path, extra: &[&str]) -> serde_json::Value {
-    let mut args = vec!["status", s(dir), "--json"];
-    args.extend_from_slice(extra);
-    run_json(&args)
-}
-
-/// Solver settings that make a run cheap (a coarse step and a short transient): these tests
-/// exercise the engine with the real solver, not the physics, so accuracy is not the point.
-pub(crate) const CHEAP: &str = "[set]\n\"solver.transient_decay\" = 0.5\n\"solver.steps_per_mesh_cycle\" = 8\n\"solver.steps_per_mode_period\" = 3\n";
 
 const GRID: &str = concat!(
     "[axes]\n\"planets.count\" = [3, 5]\n\"operating.sun_speed_rpm\" = { from = 3100, to = 5000, step = 100 }\n",
@@ -332,7 +198,7 @@ fn bad_sweep_files_exit_2_with_file_line_key_rule_and_write_nothing() {
     for (i, (label, body, line, key, rule)) in BAD.iter().enumerate() {
         let text = format!(
             "name = \"bad\"\n{}",
-            body.replace("SYS", &format!("system = \"{}\"", paper()))
+            body.replace("SYS", &format!("system = \"{}\"", paper_file()))
         );
         let f = write(dir.path(), &format!("bad{i}.toml"), &text);
         let out_dir = dir.path().join(format!("out{i}"));
@@ -580,18 +446,10 @@ fn kill_9_at_random_moments_loses_nothing_and_duplicates_nothing() {
     for attempt in 0u64..6 {
         let frac = 5 + gearsweep::sweep::rng::splitmix64(attempt) % 31;
         let ms = (ref_ms * frac / 100).max(5);
-        let mut child = Command::new(env!("CARGO_BIN_EXE_gearsweep"))
-            .args(["run", s(&f), "--out", s(&out_dir), "--threads", "2", "-q"])
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap();
-        std::thread::sleep(Duration::from_millis(ms));
-        if child.try_wait().unwrap().is_none() {
-            child.kill().unwrap(); // SIGKILL
+        let args = ["run", s(&f), "--out", s(&out_dir), "--threads", "2", "-q"];
+        if run_killed_after(&args, Duration::from_millis(ms)) {
             kills += 1;
         }
-        child.wait().unwrap();
         // The table folders hold committed parts only: temporary files live in `.staging/`,
         // so a reader's `runs/*.parquet` glob never matches a half-written file.
         for t in ["runs", "spectra", "timeseries"] {
