@@ -178,11 +178,16 @@ impl GearPairOscillator {
         PhaseState { x, dx_dtheta: 0.0 }
     }
 
+    /// The external force F_m + F_a cos(Ω τ) at time `tau`.
     #[inline]
-    fn accel(&self, omega: f64, tau: f64, x: f64, v: f64) -> f64 {
+    fn forcing(&self, omega: f64, tau: f64) -> f64 {
         self.mean_force + self.alternating_force * (omega * tau).cos()
-            - 2.0 * self.damping_ratio * v
-            - self.restoring(x)
+    }
+
+    /// The acceleration x'' of (1) under the external force `force` (from [`Self::forcing`]).
+    #[inline]
+    fn accel(&self, force: f64, x: f64, v: f64) -> f64 {
+        force - 2.0 * self.damping_ratio * v - self.restoring(x)
     }
 
     /// One run at frequency ratio `omega` from `start`.
@@ -227,14 +232,17 @@ impl GearPairOscillator {
         ))
     }
 
+    /// One classical RK4 step of length `h` from (x, v) at time `tau`; the two midpoint
+    /// stages share one evaluation of the forcing.
     fn rk4_step(&self, omega: f64, tau: f64, h: f64, x: f64, v: f64) -> (f64, f64) {
-        let a1 = self.accel(omega, tau, x, v);
+        let f_mid = self.forcing(omega, tau + 0.5 * h);
+        let a1 = self.accel(self.forcing(omega, tau), x, v);
         let (x2, v2) = (x + 0.5 * h * v, v + 0.5 * h * a1);
-        let a2 = self.accel(omega, tau + 0.5 * h, x2, v2);
+        let a2 = self.accel(f_mid, x2, v2);
         let (x3, v3) = (x + 0.5 * h * v2, v + 0.5 * h * a2);
-        let a3 = self.accel(omega, tau + 0.5 * h, x3, v3);
+        let a3 = self.accel(f_mid, x3, v3);
         let (x4, v4) = (x + h * v3, v + h * a3);
-        let a4 = self.accel(omega, tau + h, x4, v4);
+        let a4 = self.accel(self.forcing(omega, tau + h), x4, v4);
         (
             x + h / 6.0 * (v + 2.0 * v2 + 2.0 * v3 + v4),
             v + h / 6.0 * (a1 + 2.0 * a2 + 2.0 * a3 + a4),
