@@ -168,13 +168,16 @@ pub fn assemble(
     map: &[Option<usize>],
     n: usize,
 ) -> (Band, Band) {
-    let eq = |nodes: &[usize; NODES], l: usize| map[3 * nodes[l / 3] + l % 3];
+    // The equations of an element's DOF (None: clamped or of the other set), on the stack.
+    let eqs = |nodes: &[usize; NODES]| -> [Option<usize>; element::DOF] {
+        std::array::from_fn(|l| map[3 * nodes[l / 3] + l % 3])
+    };
     // The profile: row i starts at the lowest equation of any element that holds i.
     let mut first: Vec<usize> = (0..n).collect();
     for (_, nodes) in &mesh.elements {
-        let e: Vec<usize> = (0..element::DOF).filter_map(|l| eq(nodes, l)).collect();
-        if let Some(&lo) = e.iter().min() {
-            for &i in &e {
+        let e = eqs(nodes);
+        if let Some(lo) = e.iter().flatten().min().copied() {
+            for &i in e.iter().flatten() {
                 first[i] = first[i].min(lo);
             }
         }
@@ -184,10 +187,11 @@ pub fn assemble(
     let c = c_m(m);
     for ((_, nodes), f) in mesh.elements.iter().zip(forms) {
         let (ke, me) = (f.k(m), &f.mass);
+        let e = eqs(nodes);
         for a in 0..element::DOF {
-            let Some(i) = eq(nodes, a) else { continue };
+            let Some(i) = e[a] else { continue };
             for b in 0..element::DOF {
-                let Some(j) = eq(nodes, b) else { continue };
+                let Some(j) = e[b] else { continue };
                 if j > i {
                     continue;
                 }

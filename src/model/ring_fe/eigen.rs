@@ -50,11 +50,16 @@ pub enum EigenError {
 }
 
 /// In-place profile Cholesky A = L Lᵀ (L in the lower profile of A, which holds its fill).
+/// The (first column, offset) of the rows a row reaches are gathered into one buffer,
+/// allocated once for the widest row.
 pub fn cholesky(a: &mut Band) -> Result<(), EigenError> {
+    let widest = (0..a.n).map(|i| i - a.first(i)).max().unwrap_or(0);
+    let mut starts: Vec<(usize, usize)> = Vec::with_capacity(widest);
     for i in 0..a.n {
         let fi = a.first(i);
         let (s0, s1) = (a.row_start(i), a.row_start(i) + i - fi + 1);
-        let starts: Vec<(usize, usize)> = (fi..i).map(|j| (a.first(j), a.row_start(j))).collect();
+        starts.clear();
+        starts.extend((fi..i).map(|j| (a.first(j), a.row_start(j))));
         let (before, rest) = a.data.split_at_mut(s0);
         let row_i = &mut rest[..s1 - s0];
         // Row j (< i) lies in `before`; (i, k) at k − fi, (j, k) at k − fj.
