@@ -114,12 +114,16 @@ fn weights_on(
     opts: &FeOptions,
     surface: &Surface,
 ) -> Result<Vec<(usize, f64)>, RingFeError> {
-    let mesh = checked_mesh(section, mat, opts)?;
-    surface_weights(&mesh, surface).ok_or(RingFeError::ProbeOutside {
+    surface_weights(&checked_mesh(section, mat, opts)?, surface)
+}
+
+/// The error of a load surface no element edge lies on: probe 0 at the surface's centre.
+fn outside(surface: &Surface) -> RingFeError {
+    RingFeError::ProbeOutside {
         index: 0,
         r_m: surface.r_m,
         z_m: 0.5 * (surface.z_min_m + surface.z_max_m),
-    })
+    }
 }
 
 /// V̄ = Σ w_l V_l of the shape of `f` on the weights `weights`, m/√kg.
@@ -193,9 +197,9 @@ const GAUSS: [(f64, f64); 3] = [
     (0.774_596_669_241_483_4, 5.0 / 9.0),
 ];
 
-/// The nodal weights w_l = ∫ N_l dz / L of `surface` (module docs), by node; `None` when no
-/// element edge lies on it.
-fn surface_weights(mesh: &Mesh, surface: &Surface) -> Option<Vec<(usize, f64)>> {
+/// The nodal weights w_l = ∫ N_l dz / L of `surface` (module docs), by node; [`outside`]
+/// when no element edge lies on it.
+fn surface_weights(mesh: &Mesh, surface: &Surface) -> Result<Vec<(usize, f64)>, RingFeError> {
     let tol = 1e-9 * surface.r_m.max(1e-3);
     let len = surface.z_max_m - surface.z_min_m;
     let mut w = vec![0.0; mesh.nodes.len()];
@@ -222,12 +226,13 @@ fn surface_weights(mesh: &Mesh, surface: &Surface) -> Option<Vec<(usize, f64)>> 
             }
         }
     }
-    any.then(|| {
-        w.into_iter()
-            .enumerate()
-            .filter(|(_, x)| *x != 0.0)
-            .collect()
-    })
+    if !any {
+        return Err(outside(surface));
+    }
+    Ok(w.into_iter()
+        .enumerate()
+        .filter(|(_, x)| *x != 0.0)
+        .collect())
 }
 
 /// Solve harmonic `m`, set `set` of `mesh` (element forms `forms`) for the loads p_c w_l on
@@ -277,15 +282,10 @@ pub fn support_stiffness(
     if mesh.clamped.is_empty() {
         return Err(RingFeError::Free);
     }
-    let ok = surface.z_max_m > surface.z_min_m && surface.r_m > 0.0;
-    let weights = ok
-        .then(|| surface_weights(&mesh, surface))
-        .flatten()
-        .ok_or(RingFeError::ProbeOutside {
-            index: 0,
-            r_m: surface.r_m,
-            z_m: 0.5 * (surface.z_min_m + surface.z_max_m),
-        })?;
+    if !(surface.z_max_m > surface.z_min_m && surface.r_m > 0.0) {
+        return Err(outside(surface));
+    }
+    let weights = surface_weights(&mesh, surface)?;
     let d = element::elasticity(mat.youngs_pa, mat.poisson);
     let forms = assemble::forms(&mesh, &d, mat.density_kg_m3);
     // Unit force F = 1 N: +1/2 on U (component 0), −1/2 on V (component 2).
