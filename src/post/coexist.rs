@@ -40,9 +40,11 @@ use crate::post::orbit::{self, Orbit, OrbitKind, OrbitOptions};
 use crate::post::record::{OutputOptions, RunOutput};
 use crate::post::run::{RunError, reduce};
 use crate::rng::SplitMix64;
+use crate::solve::dynamics::Dynamics;
 use crate::solve::integrate;
-use crate::solve::run::{Caches, Handover, Solved, prepare, prepare_from};
-use crate::solve::start::linear_start;
+use crate::solve::mean_modes::MeanModes;
+use crate::solve::run::{Caches, Handover, Prepared, Solved, chain_start, prepare};
+use crate::solve::start::{StartPlan, linear_start};
 
 /// Largest factor on the linear state's dynamic part (the last perturbed start).
 pub const PERTURBATION_MAX_FACTOR: f64 = 4.0;
@@ -129,7 +131,11 @@ pub fn starts(
     caches: &Caches,
     opts: &CoexistOptions,
 ) -> Result<Vec<(String, Handover)>, RunError> {
-    let p = prepare(system, caches)?;
+    starts_of(&prepare(system, caches)?, opts)
+}
+
+/// [`starts`] from the prepared run `p` of the system.
+fn starts_of(p: &Prepared, opts: &CoexistOptions) -> Result<Vec<(String, Handover)>, RunError> {
     let d = &p.dynamics;
     let wm = 2.0 * std::f64::consts::PI * d.f_mesh();
     let q0 = d.static_equilibrium()?;
@@ -171,13 +177,24 @@ pub fn probe(
     let mut reached = Vec::new();
     let mut transient_revolutions = 0.0;
     let z_r = system.gears().as_ref().map_or(1, |g| g.ring.teeth);
-    for (name, h) in starts(system, caches, opts)? {
+    // The equations, their modes and the run's own start are the same for every start: built
+    // once, the equations handed from run to run.
+    let p = prepare(system, caches)?;
+    let starts = starts_of(&p, opts)?;
+    let Prepared {
+        mut dynamics,
+        modes,
+        start,
+        ..
+    } = p;
+    for (name, h) in starts {
         let t0 = Instant::now();
-        let solved = solve_settled(system, caches, &h)?;
+        let solved = solve_settled(system, dynamics, &modes, &start, &h)?;
         let output = reduce(system, &OutputOptions::default(), &solved, t0)?;
         let per_rev = (solved.plan.steps_per_mesh * z_r as usize).max(1);
         transient_revolutions = solved.plan.transient_steps as f64 / per_rev as f64;
         reached.push(reach(name, &solved, output));
+        dynamics = solved.dynamics;
     }
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for i in 0..reached.len() {
@@ -205,42 +222,41 @@ pub fn probe(
 /// without a per-mode estimate, capped at `solve::integrate::MAX_TRANSIENT_REVOLUTIONS`). A
 /// chained start keeps the short transient of the run's own periodic start, which is right
 /// for a neighbour's end state but not for a start that is far from every orbit.
-fn solve_settled(system: &System, caches: &Caches, h: &Handover) -> Result<Solved, RunError> {
-    let mut p = prepare_from(system, caches, Some(h))?;
-    p.start.modes.clear();
+///
+/// `dynamics`, `modes` and `start` are the system's prepared run (`solve::run::prepare`); the
+/// start's state is taken from `h` as a chain takes a predecessor's (`solve::run::chain_start`).
+fn solve_settled(
+    system: &System,
+    dynamics: Dynamics,
+    modes: &MeanModes,
+    start: &StartPlan,
+    h: &Handover,
+) -> Result<Solved, RunError> {
+    let mut start = start.clone();
+    chain_start(&dynamics, &mut start, h);
+    start.modes.clear();
     let z_r = system.gears().as_ref().map_or(1, |g| g.ring.teeth);
-    let plan = integrate::plan(&p.dynamics, &p.modes, &p.start, system.solver(), z_r)?;
-    let response = integrate::integrate(&p.dynamics, &p.start, &plan, system.solver().scheme)?;
+    let plan = integrate::plan(&dynamics, modes, &start, system.solver(), z_r)?;
+    let response = integrate::integrate(&dynamics, &start, &plan, system.solver().scheme)?;
     Ok(Solved {
         response,
         plan,
-        dynamics: p.dynamics,
-        start: p.start,
+        dynamics,
+        start,
     })
 }
 
+/// The run `s` of start `name` reduced to its orbit and the Poincaré samples it was
+/// classified on (sampled once, for the classification and the grouping).
 fn reach(name: String, s: &Solved, output: RunOutput) -> Reached {
-    let r = &s.response;
-    let spm = s.plan.steps_per_mesh.max(1);
-    let orbit = orbit::of_response(r, spm, &OrbitOptions::default());
-    let m = r.meshes.max(1);
-    let mut samples = Vec::new();
-    for i in (0..r.samples).step_by(spm) {
-        samples.extend_from_slice(&r.delta[i * r.meshes..(i + 1) * r.meshes]);
-    }
-    let mut scale = 0.0f64;
-    for j in 0..r.meshes {
-        let col = r.column(&r.delta, j);
-        let hi = col.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let lo = col.iter().copied().fold(f64::INFINITY, f64::min);
-        scale = scale.max(hi - lo);
-    }
+    let ms = orbit::mesh_samples(&s.response, s.plan.steps_per_mesh);
+    let orbit = orbit::of_samples(&ms, &OrbitOptions::default());
     Reached {
         name,
         orbit,
-        samples,
-        channels: m,
-        scale,
+        samples: ms.samples,
+        channels: ms.channels,
+        scale: ms.p2p_m,
         output,
     }
 }

@@ -258,20 +258,47 @@ fn correlation(x: &[f64], y: &[f64]) -> f64 {
 /// what it is. One scale for all meshes, the largest peak-to-peak deflection of any mesh, so a
 /// mesh that barely fluctuates does not turn rounding into aperiodicity.
 pub fn of_response(r: &Response, steps_per_mesh: usize, opts: &OrbitOptions) -> Orbit {
+    of_samples(&mesh_samples(r, steps_per_mesh), opts)
+}
+
+/// The Poincaré samples [`of_response`] classifies, with the one scale it gives every mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshSamples {
+    /// Row-major, `channels` mesh deflections (m) per mesh cycle.
+    pub samples: Vec<f64>,
+    /// Values per row: the number of meshes (at least 1).
+    pub channels: usize,
+    /// The largest peak-to-peak deflection of any mesh over every sample of the steady
+    /// window, m.
+    pub p2p_m: f64,
+}
+
+/// The deflections of every mesh at every `steps_per_mesh`-th sample of the steady window of
+/// `r` (from the first), and their scale.
+pub fn mesh_samples(r: &Response, steps_per_mesh: usize) -> MeshSamples {
     let m = r.meshes;
     let stride = steps_per_mesh.max(1);
     let mut samples = Vec::with_capacity(m * (r.samples / stride + 1));
     for i in (0..r.samples).step_by(stride) {
         samples.extend_from_slice(&r.delta[i * m..(i + 1) * m]);
     }
-    let mut p2p = 0.0f64;
+    let mut p2p_m = 0.0f64;
     for j in 0..m {
         let col = (0..r.samples).map(|i| r.delta[i * m + j]);
         let hi = col.clone().fold(f64::NEG_INFINITY, f64::max);
         let lo = col.fold(f64::INFINITY, f64::min);
-        p2p = p2p.max(hi - lo);
+        p2p_m = p2p_m.max(hi - lo);
     }
-    classify(&samples, m.max(1), &vec![p2p; m.max(1)], opts)
+    MeshSamples {
+        samples,
+        channels: m.max(1),
+        p2p_m,
+    }
+}
+
+/// [`classify`] the samples of [`mesh_samples`], every mesh on their one scale.
+pub fn of_samples(s: &MeshSamples, opts: &OrbitOptions) -> Orbit {
+    classify(&s.samples, s.channels, &vec![s.p2p_m; s.channels], opts)
 }
 
 /// Poincaré samples kept per mesh in the runs table ([`poincare_force`]): the last 32 mesh

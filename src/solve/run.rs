@@ -76,10 +76,8 @@ pub fn prepare_from(
     let dynamics = equations(system, caches)?;
     let modes = MeanModes::of(&dynamics)?;
     let mut start = start::start_plan(&dynamics, &modes)?;
-    if let Some((q, v)) = from.and_then(|h| h.start(&dynamics)) {
-        start.q = q;
-        start.v = v;
-        start.chained = true;
+    if let Some(h) = from {
+        chain_start(&dynamics, &mut start, h);
     }
     let z_r = system.gears().as_ref().map_or(1, |g| g.ring.teeth);
     let plan = integrate::plan(&dynamics, &modes, &start, system.solver(), z_r)?;
@@ -89,6 +87,17 @@ pub fn prepare_from(
         start,
         plan,
     })
+}
+
+/// Put the state of a continuation chain predecessor's end state `from` into `start` when it
+/// fits `dynamics` ([`Handover::start`]), marking the start [`StartPlan::chained`]; else leave
+/// `start` as it is.
+pub fn chain_start(dynamics: &Dynamics, start: &mut StartPlan, from: &Handover) {
+    if let Some((q, v)) = from.start(dynamics) {
+        start.q = q;
+        start.v = v;
+        start.chained = true;
+    }
 }
 
 /// Prepare and integrate `system`.
