@@ -1,14 +1,16 @@
 //! Modal analysis at mean mesh stiffness: the generalised symmetric eigenproblem K φ = ω² M φ.
 //!
-//! Owns: the dense eigen-solution (Cholesky of M, symmetric eigen of L⁻¹ K L⁻ᵀ, both faer, no
-//! internal parallelism), the modal energy shares, the Lin & Parker (1999) mode classification
+//! Owns: the eigen-solution of the lumped model's dense matrices (the kernel is the ring FE's
+//! dense route, `model::ring_fe::eigen::dense_generalized`: Cholesky of M, symmetric eigen of
+//! L⁻¹ K L⁻ᵀ, both faer, no internal parallelism), the modal energy shares, the Lin & Parker (1999) mode classification
 //! (rotational / translational / planet) and the grouping of degenerate frequencies.
 
 use std::f64::consts::PI;
 
-use faer::{Mat, Par, Side};
+use faer::Mat;
 
 use crate::model::lumped::{Dofs, LumpedModel};
+use crate::model::ring_fe::eigen::{self, EigenError};
 
 /// Errors of the modal analysis.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -117,33 +119,10 @@ pub fn generalized_eigen(
     }
     let mm = Mat::<f64>::from_fn(n, n, |i, j| m[i * n + j]);
     let kk = Mat::<f64>::from_fn(n, n, |i, j| k[i * n + j]);
-    let llt = mm
-        .llt(Side::Lower)
-        .map_err(|_| ModalError::MassNotPositiveDefinite)?;
-    let l = llt.L();
-    // A = L⁻¹ K L⁻ᵀ: X = L⁻¹ K, then A = L⁻¹ Xᵀ (K symmetric).
-    let mut x = kk.clone();
-    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, x.as_mut(), Par::Seq);
-    let mut a = x.transpose().to_owned();
-    faer::linalg::triangular_solve::solve_lower_triangular_in_place(l, a.as_mut(), Par::Seq);
-    // Symmetrise against round-off.
-    let a = Mat::<f64>::from_fn(n, n, |i, j| 0.5 * (a[(i, j)] + a[(j, i)]));
-    let evd = a
-        .self_adjoint_eigen(Side::Lower)
-        .map_err(|_| ModalError::NoConvergence)?;
-    let s = evd.S();
-    let mut u = evd.U().to_owned();
-    // φ = L⁻ᵀ u.
-    faer::linalg::triangular_solve::solve_upper_triangular_in_place(
-        l.transpose(),
-        u.as_mut(),
-        Par::Seq,
-    );
-    let lambdas: Vec<f64> = (0..n).map(|i| s[i]).collect();
-    let shapes = (0..n)
-        .map(|c| (0..n).map(|r| u[(r, c)]).collect())
-        .collect();
-    Ok((lambdas, shapes))
+    eigen::dense_generalized(kk, &mm).map_err(|e| match e {
+        EigenError::NotPositiveDefinite => ModalError::MassNotPositiveDefinite,
+        EigenError::NoConvergence => ModalError::NoConvergence,
+    })
 }
 
 /// Modal analysis of the lumped model at mean mesh stiffness and carrier speed `omega_c`

@@ -294,6 +294,20 @@ pub fn dense(k: &Band, m: &Band) -> Result<(Vec<f64>, Vec<Vec<f64>>), EigenError
     let n = k.n;
     let mm = Mat::<f64>::from_fn(n, n, |i, j| m.get(i, j));
     let kk = Mat::<f64>::from_fn(n, n, |i, j| k.get(i, j));
+    dense_generalized(kk, &mm)
+}
+
+/// Every eigenpair of K φ = λ M φ for dense symmetric `kk` and symmetric positive definite
+/// `mm` (sequential faer): M = L Lᵀ, A = L⁻¹ K L⁻ᵀ (X = L⁻¹ K, then A = L⁻¹ Xᵀ, symmetrised
+/// against round-off), A = U Λ Uᵀ, φ = L⁻ᵀ u. Returns (λ ascending, M-normalised shapes, one
+/// per λ); [`EigenError::NotPositiveDefinite`] when M has no Cholesky factor,
+/// [`EigenError::NoConvergence`] when the eigen-solver fails. Also the lumped model's
+/// solver (`solve::modal::generalized_eigen`).
+pub fn dense_generalized(
+    kk: Mat<f64>,
+    mm: &Mat<f64>,
+) -> Result<(Vec<f64>, Vec<Vec<f64>>), EigenError> {
+    let n = kk.nrows();
     let llt = mm
         .llt(Side::Lower)
         .map_err(|_| EigenError::NotPositiveDefinite)?;
