@@ -9,7 +9,8 @@
 //! against: [`model::reference`].
 //!
 //! Layers, each using only those before it (imports point downward only): [`source`] (input
-//! locations; with [`rng`], the SplitMix64 generator, a base every layer may use) → [`model`] (geometry, stiffness, lumped assembly; no I/O) → [`solve`] (modal analysis,
+//! locations; with [`rng`], the SplitMix64 generator, a base every layer may use) →
+//! [`model`] (geometry, stiffness, lumped assembly; no I/O) → [`solve`] (modal analysis,
 //! integration) → [`post`] (what a run yields) → [`sweep`] (spec, plan, runner, Parquet store)
 //! → [`report`] (figures from a dataset, the validation document) → [`cli`]. See
 //! `docs/ARCHITECTURE.md` and `docs/SWEEPS.md`.
