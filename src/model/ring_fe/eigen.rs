@@ -19,6 +19,7 @@
 use faer::{Mat, Par, Side};
 
 use super::assemble::Band;
+use crate::rng::{self, SplitMix64};
 
 /// Change of each wanted eigenvalue between two blocks, relative to the largest wanted one,
 /// that counts as converged, on top of a round-off floor of 100 ε max K_ii/M_ii: 10⁻¹⁰ is
@@ -49,11 +50,16 @@ pub enum EigenError {
 }
 
 /// In-place profile Cholesky A = L Lᵀ (L in the lower profile of A, which holds its fill).
+/// The (first column, offset) of the rows a row reaches are gathered into one buffer,
+/// allocated once for the widest row.
 pub fn cholesky(a: &mut Band) -> Result<(), EigenError> {
+    let widest = (0..a.n).map(|i| i - a.first(i)).max().unwrap_or(0);
+    let mut starts: Vec<(usize, usize)> = Vec::with_capacity(widest);
     for i in 0..a.n {
         let fi = a.first(i);
         let (s0, s1) = (a.row_start(i), a.row_start(i) + i - fi + 1);
-        let starts: Vec<(usize, usize)> = (fi..i).map(|j| (a.first(j), a.row_start(j))).collect();
+        starts.clear();
+        starts.extend((fi..i).map(|j| (a.first(j), a.row_start(j))));
         let (before, rest) = a.data.split_at_mut(s0);
         let row_i = &mut rest[..s1 - s0];
         // Row j (< i) lies in `before`; (i, k) at k − fi, (j, k) at k − fj.
@@ -108,19 +114,10 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
-/// Deterministic start vectors in [−1, 1] (SplitMix64).
+/// Deterministic start vectors in [−1, 1) (SplitMix64 from the state `seed`·γ).
 fn start_vector(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    (0..n)
-        .map(|_| {
-            s = s.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = s;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^= z >> 31;
-            (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        })
-        .collect()
+    let mut g = SplitMix64::new(seed.wrapping_mul(rng::GAMMA));
+    (0..n).map(|_| g.next_signed()).collect()
 }
 
 /// An M-orthonormal basis q₀, q₁, … with M qᵢ kept, and the Gram–Schmidt coefficients of
@@ -297,6 +294,20 @@ pub fn dense(k: &Band, m: &Band) -> Result<(Vec<f64>, Vec<Vec<f64>>), EigenError
     let n = k.n;
     let mm = Mat::<f64>::from_fn(n, n, |i, j| m.get(i, j));
     let kk = Mat::<f64>::from_fn(n, n, |i, j| k.get(i, j));
+    dense_generalized(kk, &mm)
+}
+
+/// Every eigenpair of K φ = λ M φ for dense symmetric `kk` and symmetric positive definite
+/// `mm` (sequential faer): M = L Lᵀ, A = L⁻¹ K L⁻ᵀ (X = L⁻¹ K, then A = L⁻¹ Xᵀ, symmetrised
+/// against round-off), A = U Λ Uᵀ, φ = L⁻ᵀ u. Returns (λ ascending, M-normalised shapes, one
+/// per λ); [`EigenError::NotPositiveDefinite`] when M has no Cholesky factor,
+/// [`EigenError::NoConvergence`] when the eigen-solver fails. Also the lumped model's
+/// solver (`solve::modal::generalized_eigen`).
+pub fn dense_generalized(
+    kk: Mat<f64>,
+    mm: &Mat<f64>,
+) -> Result<(Vec<f64>, Vec<Vec<f64>>), EigenError> {
+    let n = kk.nrows();
     let llt = mm
         .llt(Side::Lower)
         .map_err(|_| EigenError::NotPositiveDefinite)?;
