@@ -218,32 +218,24 @@ pub fn runs_rows(dir: &Path) -> BTreeMap<i64, String> {
     out
 }
 
+/// Column `name` of batch `b` as the array type `A` (panics if absent or of another type).
+pub fn column<A: Clone + 'static>(b: &RecordBatch, name: &str) -> A {
+    b.column_by_name(name)
+        .unwrap_or_else(|| panic!("no column {name}"))
+        .as_any()
+        .downcast_ref::<A>()
+        .unwrap_or_else(|| panic!("column {name} has another type"))
+        .clone()
+}
+
 /// (grid_index, channel, planet) → row text over all spectra parts; panics on duplicates.
 pub fn spectra_rows(dir: &Path) -> BTreeMap<(i64, String, i64), String> {
     let mut out = BTreeMap::new();
     for p in parts(dir, "spectra") {
         for b in read_batches(&p).0 {
-            let gi = b
-                .column_by_name("grid_index")
-                .unwrap()
-                .as_any()
-                .downcast_ref::<Int64Array>()
-                .unwrap()
-                .clone();
-            let ch = b
-                .column_by_name("channel")
-                .unwrap()
-                .as_any()
-                .downcast_ref::<StringArray>()
-                .unwrap()
-                .clone();
-            let pl = b
-                .column_by_name("planet")
-                .unwrap()
-                .as_any()
-                .downcast_ref::<Int64Array>()
-                .unwrap()
-                .clone();
+            let gi = column::<Int64Array>(&b, "grid_index");
+            let ch = column::<StringArray>(&b, "channel");
+            let pl = column::<Int64Array>(&b, "planet");
             for r in 0..b.num_rows() {
                 let row: String = b
                     .columns()

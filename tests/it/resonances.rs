@@ -387,6 +387,32 @@ fn ignored_lumped_mesh_stiffness_is_an_input_error() {
     );
 }
 
+/// `gearsweep resonances paper-l-ring.toml --planets 3 --ring RING --verify --from-rpm A
+/// --to-rpm B --harmonics 2 -j 2 --json` with `extra` flags, parsed.
+fn verify_json(ring: &str, from: &str, to: &str, extra: &[&str]) -> serde_json::Value {
+    let p = system("paper-l-ring.toml");
+    let mut args = vec![
+        "resonances",
+        p.to_str().unwrap(),
+        "--planets",
+        "3",
+        "--ring",
+        ring,
+        "--verify",
+        "--from-rpm",
+        from,
+        "--to-rpm",
+        to,
+        "--harmonics",
+        "2",
+        "-j",
+        "2",
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    run_json(&args)
+}
+
 /// `--verify`, cut down to N = 3, flexible ring, 700–1400 rpm, mesh harmonics 1 and 2: every
 /// significant prediction (response ≥ 10 % of the largest in the range) has a simulated peak
 /// within 1 % of its carrier-frame speed (docs/VALIDATION.md §4.1 is the full table), and the
@@ -394,27 +420,7 @@ fn ignored_lumped_mesh_stiffness_is_an_input_error() {
 /// (one simulation per speed through the sweep engine), so the curves hold measured values.
 #[test]
 fn verify_finds_the_n3_flexible_rim_peaks() {
-    let p = system("paper-l-ring.toml");
-    let v = run_json(&[
-        "resonances",
-        p.to_str().unwrap(),
-        "--planets",
-        "3",
-        "--ring",
-        "modal",
-        "--verify",
-        "--from-rpm",
-        "700",
-        "--to-rpm",
-        "1400",
-        "--span",
-        "15%",
-        "--harmonics",
-        "2",
-        "-j",
-        "2",
-        "--json",
-    ]);
+    let v = verify_json("modal", "700", "1400", &["--span", "15%"]);
     let speeds = v["speeds_rpm"].as_array().unwrap();
     assert_eq!(v["runs"].as_u64().unwrap() as usize, speeds.len());
     let rim = v["curves"]
@@ -464,29 +470,7 @@ fn verify_finds_the_n3_flexible_rim_peaks() {
 /// map's own speed more than 1 % away (so the test fails if the balance is not used).
 #[test]
 fn verify_checks_a_contact_loss_row_at_the_balance_peak() {
-    let p = system("paper-l-ring.toml");
-    let v = run_json(&[
-        "resonances",
-        p.to_str().unwrap(),
-        "--planets",
-        "3",
-        "--ring",
-        "rigid",
-        "--verify",
-        "--from-rpm",
-        "2600",
-        "--to-rpm",
-        "3000",
-        "--span",
-        "3%",
-        "--step",
-        "0.5%",
-        "--harmonics",
-        "2",
-        "-j",
-        "2",
-        "--json",
-    ]);
+    let v = verify_json("rigid", "2600", "3000", &["--span", "3%", "--step", "0.5%"]);
     let predictions = v["predictions"].as_array().unwrap();
     let row = predictions
         .iter()
