@@ -15,6 +15,11 @@ sin rows) of the same rank in frequency. Checks:
   mode's whole mesh-circle amplitude |(u_r, u_theta, u_z)| (the in-plane part of an axial mode
   is small, so a tolerance relative to itself would test round-off, not the model).
 
+A torsional m = 0 mode of a CalculiX import carries its tangential amplitude to the operating
+pitch radius (T x R_pitch / R_circle, docs/RING.md §3.2): when RING_JSON gives
+`mesh_circle_radius_mm` (an import), CalculiX's u_theta of such a mode is levered the same way
+before the comparison.
+
 Prints one line per mode and exits 1 if any check fails or if CalculiX did not reach
 --below-hz (more modes are then needed).
 """
@@ -48,7 +53,10 @@ def main():
     ap.add_argument("--disp-tol", type=float, default=0.05)
     a = ap.parse_args()
     ccx = json.load(open(a.ccx_json))["modes"]
-    gs = json.load(open(a.ring_json))["modes"]
+    ring = json.load(open(a.ring_json))
+    gs = ring["modes"]
+    circle = ring.get("mesh_circle_radius_mm")
+    lever = ring["pitch_radius_mm"] / circle if circle else 1.0
     ccx = [m for m in ccx if m["freq_hz"] >= 1.0]
     top = max((m["freq_hz"] for m in ccx), default=0.0)
     if math.isfinite(a.below_hz) and top < a.below_hz:
@@ -75,7 +83,9 @@ def main():
         df = r["frequency_hz"] / m["freq_hz"] - 1.0
         s = 1.0 / math.sqrt(r["modal_mass_kg"])
         ours = (abs(r["radial"]) * s, abs(r["tangential"]) * s)
-        ref = m["mesh_circle"]
+        ref = list(m["mesh_circle"])
+        if key == (0, "torsional"):
+            ref[1] *= lever
         scale = math.sqrt(sum(x * x for x in ref)) or 1.0
         dd = math.hypot(ours[0] - ref[0], ours[1] - ref[1]) / scale
         ok = abs(df) <= a.freq_tol and dd <= a.disp_tol

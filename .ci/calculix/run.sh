@@ -25,7 +25,7 @@ echo "calculix: the section and the built-in FE modes of $system"
 "$exe" ring "$system" --json >"$work/builtin.json"
 start=$(date +%s)
 python3 "$here/ring_ccx.py" "$work/builtin.json" --work "$work/ccx" --size-mm 10 \
-    --layers 24 --modes 24 --out "$work/ccx.json"
+    --layers 24 --modes 28 --out "$work/ccx.json"
 echo "calculix: gmsh + ccx took $(( $(date +%s) - start )) s"
 python3 "$here/compare.py" "$work/ccx.json" "$work/builtin.json" \
     --below-hz 3000 --freq-tol 0.015 --disp-tol 0.05

@@ -756,11 +756,14 @@ fn imported(c: &CircleMode, m: u32, o: Orientation, rtz: [f64; 3], damping: f64)
 }
 
 /// Ring modes from CalculiX modes seen on the mesh circle: free-body modes (below
-/// [`RIGID_BODY_HZ`]) left out; an m = 0 mode as it is; consecutive modes of one m ≥ 1 within
-/// [`TWIN_GAP`] a twin pair, recombined into the `cos` and `sin` shapes of the module's
-/// convention (the lower frequency to `cos`); a lone m ≥ 1 mode taken as the `cos` or `sin`
-/// shape that holds more of it. Every shape is scaled as [`imported`] says.
-pub fn modes_from_circle(circle: &[CircleMode], damping: f64) -> Vec<RingMode> {
+/// [`RIGID_BODY_HZ`]) left out; an m = 0 mode as it is, but for a torsion mode (u_θ holding
+/// more than half the circle's energy) whose tangential amplitude is carried to the operating
+/// pitch point by a rigid tooth, T × `torsion_lever` (R_pitch / R of the mesh circle: the
+/// built-in route's lever, [`torsion_pitch_tangential`]); consecutive modes of one m ≥ 1
+/// within [`TWIN_GAP`] a twin pair, recombined into the `cos` and `sin` shapes of the
+/// module's convention (the lower frequency to `cos`); a lone m ≥ 1 mode taken as the `cos` or
+/// `sin` shape that holds more of it. Every shape is scaled as [`imported`] says.
+pub fn modes_from_circle(circle: &[CircleMode], damping: f64, torsion_lever: f64) -> Vec<RingMode> {
     let elastic: Vec<&CircleMode> = circle
         .iter()
         .filter(|c| c.freq_hz >= RIGID_BODY_HZ)
@@ -773,7 +776,18 @@ pub fn modes_from_circle(circle: &[CircleMode], damping: f64) -> Vec<RingMode> {
         let (a1, b1) = twin_parts(c);
         if m == 0 {
             let [(cr, _), (ct, _), (cz, _)] = c.coefficients;
-            out.push(imported(c, 0, Orientation::Cos, [cr, ct, cz], damping));
+            let lever = if c.energy_split[1] > 0.5 {
+                torsion_lever
+            } else {
+                1.0
+            };
+            out.push(imported(
+                c,
+                0,
+                Orientation::Cos,
+                [cr, lever * ct, cz],
+                damping,
+            ));
             k += 1;
             continue;
         }
@@ -949,7 +963,8 @@ pub fn calculix_modes(
     })?;
     let res = frd::parse_frd(path, text)?;
     let circle = frd::circle_modes(path, &res, settings)?;
-    let modes = modes_from_circle(&circle, input.settings.damping_ratio);
+    let lever = input.pitch_radius_m / settings.mesh_circle_radius_m;
+    let modes = modes_from_circle(&circle, input.settings.damping_ratio, lever);
     if modes.is_empty() {
         return Err(SpecError {
             file: path.to_string(),

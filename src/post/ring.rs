@@ -139,6 +139,12 @@ pub struct RingReport {
     pub source: Option<String>,
     /// The modes `ring.source` gives, as the coupled model takes them.
     pub modes: Vec<ModeRow>,
+    /// The operating pitch radius r_b / cos α_r (mm) that an m = 0 torsion mode's T refers to
+    /// (docs/RING.md §7.3).
+    pub pitch_radius_mm: f64,
+    /// The radius of the mesh circle a CalculiX import reads R and T on (mm; `None` for another
+    /// source): its torsion modes' T is carried from there to the pitch radius.
+    pub mesh_circle_radius_mm: Option<f64>,
 }
 
 /// The section report of a validated structure.
@@ -197,8 +203,10 @@ impl RingReport {
         sys: &System,
         read: &dyn Fn(&str) -> Result<String, String>,
     ) -> Result<Self, SpecError> {
-        let model = ring::load_modes(&sys.ring_input(), read)?;
+        let input = sys.ring_input();
+        let model = ring::load_modes(&input, read)?;
         let m = sys.material();
+        let calculix = sys.ring().source == crate::model::raw::RingSource::Calculix;
         Ok(Self {
             system: sys.name().to_string(),
             section: sys.ring_body().structure.as_ref().map(section_report),
@@ -211,6 +219,13 @@ impl RingReport {
             modes: model
                 .map(|r| r.modes.iter().map(ModeRow::from).collect())
                 .unwrap_or_default(),
+            pitch_radius_mm: 1e3 * input.pitch_radius_m,
+            mesh_circle_radius_mm: sys
+                .ring_body()
+                .calculix
+                .as_ref()
+                .filter(|_| calculix)
+                .map(|c| 1e3 * c.mesh_circle_radius_m),
         })
     }
 

@@ -343,7 +343,7 @@ fn imported_twins_turned_by_any_angle_become_cos_and_sin_shapes() {
         circle_mode(3, 645.38, 3, mix(-g.sin(), g.cos())),
         circle_mode(4, 900.0, 0, [(0.0, 0.0), (0.01, 0.0), (0.0, 0.0)]),
     ];
-    let modes = modes_from_circle(&circle, 0.02);
+    let modes = modes_from_circle(&circle, 0.02, 1.0);
     // The free-body mode (1e-3 Hz) is left out.
     assert_eq!(modes.len(), 3);
     let (c, s) = (&modes[0], &modes[1]);
@@ -370,4 +370,15 @@ fn imported_twins_turned_by_any_angle_become_cos_and_sin_shapes() {
     assert_eq!((tor.order, tor.kind), (0, RingModeType::Unclassified));
     assert!(tor.radial.abs() < 1e-12 && (tor.tangential - 1.0).abs() < 1e-12);
     assert!((tor.modal_mass - 1e4).abs() < 1e-6);
+    // With a lever (R_pitch / R of the circle) the torsion mode's T/√M is λ u_θ: M = 1/(λ u_θ)²;
+    // every other mode unchanged.
+    let lever = 0.97;
+    let levered = modes_from_circle(&circle, 0.02, lever);
+    let t2 = &levered[2];
+    assert!(
+        (t2.modal_mass - 1e4 / (lever * lever)).abs() < 1e-6,
+        "{t2:?}"
+    );
+    assert!((t2.tangential - 1.0).abs() < 1e-12, "{t2:?}");
+    assert_eq!(levered[..2], modes[..2]);
 }
