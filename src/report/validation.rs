@@ -1472,6 +1472,46 @@ fn fitted_ring(t: &mut Table) {
     t.text("\n");
 }
 
+/// §14's cases: (ring, sun speed in rpm); "rigid" is the paper set's rigid ring, the other
+/// the fitted ring's modal ring.
+const BALANCE_CASES: [(&str, f64); 5] = [
+    ("rigid", 1128.0),
+    ("rigid", 2780.0),
+    ("rigid", 5612.0),
+    ("fitted, modal", 1128.0),
+    ("fitted, modal", 6000.0),
+];
+
+/// §14's comparisons, one per [`BALANCE_CASES`] entry, in parallel.
+fn balance_rows() -> Result<Vec<checks::BalanceCheck>, ValidationError> {
+    BALANCE_CASES
+        .par_iter()
+        .map(|&(ring, rpm)| {
+            let speed = format!("{rpm:?}");
+            let sys = if ring == "rigid" {
+                paper(&[
+                    ("ring.model", s("rigid")),
+                    ("operating.sun_speed_rpm", speed),
+                ])
+            } else {
+                paper_text(
+                    samples::PAPER_L_RING_FITTED_TOML,
+                    &[
+                        ("ring.model", s("modal")),
+                        ("operating.sun_speed_rpm", speed),
+                    ],
+                )
+            };
+            checks::balance_against_integration(&sys, &Caches::new()).map_err(|e| {
+                ValidationError::Run {
+                    what: format!("harmonic balance, {ring} ring, {rpm} rpm"),
+                    source: e,
+                }
+            })
+        })
+        .collect()
+}
+
 /// §14: the harmonic balance against the time integration of the same equations: the rigid
 /// paper set and the fitted flexible ring (carrier frame), with and without contact loss.
 fn balance(t: &mut Table) -> Result<(), ValidationError> {
@@ -1502,39 +1542,8 @@ fn balance(t: &mut Table) -> Result<(), ValidationError> {
         "source",
         "status",
     ]);
-    let cases = [
-        ("rigid", 1128.0),
-        ("rigid", 2780.0),
-        ("rigid", 5612.0),
-        ("fitted, modal", 1128.0),
-        ("fitted, modal", 6000.0),
-    ];
-    let rows: Vec<checks::BalanceCheck> = cases
-        .par_iter()
-        .map(|&(ring, rpm)| {
-            let speed = format!("{rpm:?}");
-            let sys = if ring == "rigid" {
-                paper(&[
-                    ("ring.model", s("rigid")),
-                    ("operating.sun_speed_rpm", speed),
-                ])
-            } else {
-                paper_text(
-                    samples::PAPER_L_RING_FITTED_TOML,
-                    &[
-                        ("ring.model", s("modal")),
-                        ("operating.sun_speed_rpm", speed),
-                    ],
-                )
-            };
-            checks::balance_against_integration(&sys, &Caches::new()).map_err(|e| {
-                ValidationError::Run {
-                    what: format!("harmonic balance, {ring} ring, {rpm} rpm"),
-                    source: e,
-                }
-            })
-        })
-        .collect::<Result<_, _>>()?;
+    let cases = BALANCE_CASES;
+    let rows = balance_rows()?;
     for ((ring, _), c) in cases.iter().zip(rows) {
         let loss = |k: usize| format!("{:.3} / {:.3}", c.balance_loss[k], c.integration_loss[k]);
         let ok = c.worst_mesh <= 6e-3
