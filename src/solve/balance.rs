@@ -33,10 +33,9 @@
 
 use std::f64::consts::PI;
 
-use faer::{Mat, linalg::solvers::Solve};
-
 use crate::model::lumped::MeshKind;
-use crate::solve::dynamics::{Dynamics, SolveError};
+use crate::solve::dynamics::{Dynamics, SolveError, solve_dense};
+use crate::solve::start;
 
 /// Settings of the balance.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -164,7 +163,7 @@ impl Form {
                 rot: Vec::new(),
             });
         };
-        let rot = crate::solve::start::rotation_generator(d).unwrap_or_default();
+        let rot = start::rotation_generator(d).unwrap_or_default();
         let paired = |i: usize| rot.iter().any(|&(a, _, _)| a == i);
         if r.omega_c != 0.0
             && (0..r.modes.len()).any(|k| r.modes[k].order > 0 && !paired(r.first + k))
@@ -186,17 +185,9 @@ impl Form {
                 "the ring's matrices are not those of an axisymmetric ring",
             ));
         }
-        let mass = d.mass();
+        start::add_rotation_stiffness(&mut k, d.c_lin(), d.mass(), &rot, n);
         for &(l, j, x) in &rot {
-            for i in 0..n {
-                k[i * n + j] += d.c_lin()[i * n + l] * x;
-            }
-            c[l * n + j] += 2.0 * mass[l] * x;
-            for &(i, l2, y) in &rot {
-                if l2 == l {
-                    k[i * n + j] += mass[i] * y * x;
-                }
-            }
+            c[l * n + j] += 2.0 * d.mass()[l] * x;
         }
         Ok(Self {
             k,
@@ -216,11 +207,7 @@ impl Form {
 
 /// D x for a sparse generator D.
 fn rotate(rot: &[(usize, usize, f64)], x: &[f64]) -> Vec<f64> {
-    let mut y = vec![0.0; x.len()];
-    for &(i, j, v) in rot {
-        y[i] += v * x[j];
-    }
-    y
+    start::rotate_by(rot, x, x.len())
 }
 
 /// Whether the dense n × n matrix `a` commutes with the sparse generator `rot`
@@ -446,19 +433,11 @@ fn max_abs(x: &[f64]) -> f64 {
     x.iter().fold(0.0, |s, v| s.max(v.abs()))
 }
 
-/// Newton step: solves J Δ = −R with faer's partial-pivoting LU.
+/// Newton step: solves J Δ = −R ([`solve_dense`]: faer's partial-pivoting LU with its
+/// residual check).
 fn newton_step(jac: &[f64], r: &[f64]) -> Result<Vec<f64>, SolveError> {
-    let m = r.len();
-    let a = Mat::<f64>::from_fn(m, m, |i, j| jac[i * m + j]);
-    let rhs = Mat::<f64>::from_fn(m, 1, |i, _| -r[i]);
-    let x = a.partial_piv_lu().solve(&rhs);
-    let out: Vec<f64> = (0..m).map(|i| x[(i, 0)]).collect();
-    if out.iter().any(|v| !v.is_finite()) {
-        return Err(SolveError::Singular(
-            crate::solve::dynamics::Singularity::NonFinite,
-        ));
-    }
-    Ok(out)
+    let rhs: Vec<f64> = r.iter().map(|v| -v).collect();
+    solve_dense(jac, &rhs, r.len())
 }
 
 /// The periodic orbit of `d` at its speed (module docs), Newton from `guess` (coefficients as

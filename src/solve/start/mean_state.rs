@@ -131,17 +131,7 @@ fn rotating_state(
 ) -> Result<(Vec<f64>, Vec<f64>), SolveError> {
     let n = d.n;
     let mut a = k_mean.to_vec();
-    for &(l, j, x) in dg {
-        // (C D)[i][j] += C[i][l] D[l][j]; (M D²)[i][j] += M_i D[i][l] D[l][j].
-        for i in 0..n {
-            a[i * n + j] += d.c_lin[i * n + l] * x;
-        }
-        for &(i, l2, y) in dg {
-            if l2 == l {
-                a[i * n + j] += d.mass[i] * y * x;
-            }
-        }
-    }
+    add_rotation_stiffness(&mut a, &d.c_lin, &d.mass, dg, n);
     let xi = solve_dense(&a, f, n)?;
     let v = apply(dg, &xi, n);
     Ok((xi, v))
@@ -182,8 +172,32 @@ pub fn rotation_generator(d: &Dynamics) -> Option<Vec<(usize, usize, f64)>> {
     Some(out)
 }
 
+/// Adds the stiffness terms of motion that turns with the generator `dg` (sparse D) to the
+/// dense n × n matrix `a`: C D + M D², with `c` the dense damping and `mass` the diagonal mass
+/// (the carrier-frame form of the ring-mode twins, [`rotating_state`] and the harmonic
+/// balance's `Form`).
+pub fn add_rotation_stiffness(
+    a: &mut [f64],
+    c: &[f64],
+    mass: &[f64],
+    dg: &[(usize, usize, f64)],
+    n: usize,
+) {
+    for &(l, j, x) in dg {
+        // (C D)[i][j] += C[i][l] D[l][j]; (M D²)[i][j] += M_i D[i][l] D[l][j].
+        for i in 0..n {
+            a[i * n + j] += c[i * n + l] * x;
+        }
+        for &(i, l2, y) in dg {
+            if l2 == l {
+                a[i * n + j] += mass[i] * y * x;
+            }
+        }
+    }
+}
+
 /// D x for a sparse D.
-fn apply(dg: &[(usize, usize, f64)], x: &[f64], n: usize) -> Vec<f64> {
+pub fn apply(dg: &[(usize, usize, f64)], x: &[f64], n: usize) -> Vec<f64> {
     let mut y = vec![0.0; n];
     for &(i, j, v) in dg {
         y[i] += v * x[j];

@@ -109,7 +109,7 @@ use crate::solve::dynamics::{Dynamics, SolveError};
 use crate::solve::mean_modes::MeanModes;
 
 pub use lines::TRANSIENT_STIFFNESS_HARMONICS;
-pub use mean_state::{TWIN_SPLIT, rotation_generator};
+pub use mean_state::{TWIN_SPLIT, add_rotation_stiffness, apply as rotate_by, rotation_generator};
 pub use picard::{PICARD_CONTRACTION, PICARD_PRUNE, PICARD_STEPS};
 pub use transient::{ModeTransient, transient_time};
 
