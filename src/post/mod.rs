@@ -8,6 +8,7 @@ pub mod info;
 pub mod metrics;
 pub mod modes;
 pub mod orbit;
+pub mod peaks;
 pub mod record;
 pub mod resonance;
 pub mod resonance_forces;

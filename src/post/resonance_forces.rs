@@ -16,16 +16,19 @@ use std::fmt;
 
 use serde::Serialize;
 
+use crate::model::lumped::MeshKind;
 use crate::model::raw::Phasing;
 use crate::model::system::System;
 use crate::post::carrier_branch::CarrierSpeed;
 use crate::post::modes::OrderShare;
+use crate::post::peaks;
 use crate::solve::coupled;
+use crate::solve::dynamics::Dynamics;
 use crate::solve::dynamics::SolveError;
 use crate::solve::inputs::Caches;
 use crate::solve::mean_modes::MeanModes;
 use crate::solve::modal::ModeClass;
-use crate::solve::modal_forces::{Excitation, mesh_response, modal_forces};
+use crate::solve::modal_forces::{Excitation, MeshResponse, mesh_response, modal_forces};
 
 /// A resonance whose predicted response is at least this share of the map's largest is
 /// significant; the rest are listed as negligible.
@@ -66,7 +69,38 @@ pub struct ForcedRow {
     /// `solve::modal_forces::MeshResponse::opening`) (1): ≥ 1 predicts contact loss, a peak
     /// in the nonlinear regime.
     pub opening: f64,
+    /// The peak of the linear response of all modes together nearest the predicted speed
+    /// ([`linear_peak`]; significant rows only, `None` for the others or where no curve has a
+    /// peak within ±[`LINEAR_SPAN`]).
+    pub linear_peak: Option<LinearPeak>,
+    /// Whether `linear_peak` lies within [`DISTINCT_SHARE`] of the predicted speed: the row's
+    /// resonance is a peak of its own in the map's linear response; `false` where it merges
+    /// with a neighbour's or sits on a rising background (significant rows only).
+    pub distinct: Option<bool>,
 }
+
+/// A local maximum of one curve of the map's linear response.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LinearPeak {
+    /// Sun speed of the peak (rpm; vertex of the parabola through the highest sample).
+    pub sun_speed_rpm: f64,
+    /// The curve: `rim` (peak-to-peak radial displacement of the ring modes at the rim probe),
+    /// `acc-sun` or `acc-ring` (mean RMS relative acceleration of those meshes), the names of
+    /// the simulated curves of `gearsweep resonances --verify`.
+    pub curve: &'static str,
+}
+
+/// Half-width of the speed span searched for a row's [`LinearPeak`], as a share of its
+/// predicted speed: wider than the ±3 % windows of `resonances --verify`.
+pub const LINEAR_SPAN: f64 = 0.04;
+
+/// Geometric step of that search (share of speed): finer than the verification's 0.5 % steps,
+/// 41 speeds over the span.
+const LINEAR_STEP: f64 = 0.002;
+
+/// A row is a distinct peak when its [`LinearPeak`] is within this share of its predicted
+/// speed: the 1 % tolerance of `resonances --verify`.
+pub const DISTINCT_SHARE: f64 = 0.01;
 
 impl ForcedRow {
     /// Whether the linear response at the predicted speed opens a mesh (`opening` ≥ 1).
@@ -127,6 +161,7 @@ impl ForcedMap {
                 };
                 let opening =
                     mesh_response(&d, &modes, &exc, per_rpm * at).map_or(f64::NAN, |r| r.opening());
+                let significant = share(f.response_m, rmax) >= SIGNIFICANT_SHARE;
                 ForcedRow {
                     sun_speed_rpm: rpm,
                     carrier_speed_rpm: predicted,
@@ -144,12 +179,21 @@ impl ForcedMap {
                     force_share: share(f.force, fmax),
                     response_m: f.response_m,
                     response_share: share(f.response_m, rmax),
-                    significant: share(f.response_m, rmax) >= SIGNIFICANT_SHARE,
+                    significant,
                     opening,
+                    linear_peak: None,
+                    distinct: None,
                 }
             })
             .collect();
         rows.sort_by(|a, b| a.sun_speed_rpm.total_cmp(&b.sun_speed_rpm));
+        let lin = LinearCurves {
+            d: &d,
+            modes: &modes,
+            exc: &exc,
+            per_rpm,
+        };
+        rows.iter_mut().for_each(|r| lin.fill(r));
         Ok(Self {
             system: sys.name().to_string(),
             planets: sys.planets().count,
@@ -165,6 +209,136 @@ impl ForcedMap {
     /// The significant rows ([`SIGNIFICANT_SHARE`]), ascending in sun speed.
     pub fn significant(&self) -> impl Iterator<Item = &ForcedRow> {
         self.resonances.iter().filter(|r| r.significant)
+    }
+}
+
+/// The three curves of the linear response at mesh frequency `f_mesh_hz`, as
+/// [`LinearPeak::curve`] names them: the ring modes' rim-probe displacement, peak-to-peak over
+/// a mesh cycle (m; 0 for a rigid ring), and the mean RMS relative acceleration of the sun and
+/// of the ring meshes, sqrt(Σ_l (2π l f_mesh)⁴ |δ_j,l|² / 2) (m/s²).
+fn linear_levels(d: &Dynamics, r: &MeshResponse, f_mesh_hz: f64) -> [f64; 3] {
+    let w = 2.0 * std::f64::consts::PI * f_mesh_hz;
+    let mut acc = [(0.0, 0usize); 2];
+    for (m, amps) in d.meshes().iter().zip(&r.amplitude_m) {
+        let ms: f64 = amps
+            .iter()
+            .enumerate()
+            .map(|(h, &(re, im))| ((h + 1) as f64 * w).powi(4) * (re * re + im * im) / 2.0)
+            .sum();
+        let k = usize::from(m.kind == MeshKind::RingPlanet);
+        acc[k] = (acc[k].0 + ms.sqrt(), acc[k].1 + 1);
+    }
+    let n = 64 * r.rim_m.len().max(1);
+    let rim: Vec<f64> = (0..n)
+        .map(|i| {
+            let tau = i as f64 / n as f64;
+            r.rim_m
+                .iter()
+                .enumerate()
+                .map(|(h, &(re, im))| {
+                    let (sn, cs) = (2.0 * std::f64::consts::PI * (h + 1) as f64 * tau).sin_cos();
+                    re * cs - im * sn
+                })
+                .sum()
+        })
+        .collect();
+    let p2p =
+        rim.iter().copied().fold(f64::MIN, f64::max) - rim.iter().copied().fold(f64::MAX, f64::min);
+    let mean = |(s, c): (f64, usize)| if c > 0 { s / c as f64 } else { 0.0 };
+    [p2p, mean(acc[0]), mean(acc[1])]
+}
+
+/// Fill in [`ForcedRow::linear_peak`] and [`ForcedRow::distinct`] of the significant rows of
+/// `rows` that have none (rows of a map of `sys` at `harmonics`, e.g. marked significant anew
+/// over a speed range by `resonances --verify`).
+pub fn fill_linear_peaks(
+    sys: &System,
+    harmonics: u32,
+    caches: &Caches,
+    rows: &mut [ForcedRow],
+) -> Result<(), SolveError> {
+    if !rows.iter().any(|r| r.significant && r.distinct.is_none()) {
+        return Ok(());
+    }
+    let d = crate::solve::run::equations(sys, caches)?;
+    let modes = MeanModes::of(&d)?;
+    let exc = Excitation::new(&d, &modes, harmonics)?;
+    let per_rpm = sys
+        .kinematics()
+        .map_or(f64::NAN, |k| k.f_mesh / k.f_sun / 60.0);
+    let lin = LinearCurves {
+        d: &d,
+        modes: &modes,
+        exc: &exc,
+        per_rpm,
+    };
+    rows.iter_mut().for_each(|r| lin.fill(r));
+    Ok(())
+}
+
+/// The map's linear response of all modes and harmonics together ([`mesh_response`], the
+/// map's matrices) as curves over the sun speed.
+struct LinearCurves<'a> {
+    d: &'a Dynamics,
+    modes: &'a MeanModes,
+    exc: &'a Excitation,
+    /// Mesh frequency per sun rpm (Hz/rpm).
+    per_rpm: f64,
+}
+
+impl LinearCurves<'_> {
+    /// Sets a significant row's linear peak and whether it is distinct, if not yet set.
+    fn fill(&self, r: &mut ForcedRow) {
+        if !r.significant || r.distinct.is_some() {
+            return;
+        }
+        let at = predicted_rpm(r);
+        r.linear_peak = self.peak(at);
+        r.distinct = Some(
+            r.linear_peak
+                .is_some_and(|p| (p.sun_speed_rpm - at).abs() <= DISTINCT_SHARE * at),
+        );
+    }
+
+    /// The [`LinearPeak`] nearest the sun speed `at` (rpm): the curves ([`linear_levels`]) on a
+    /// geometric grid of [`LINEAR_STEP`] over ±[`LINEAR_SPAN`] of `at`, the local maxima of
+    /// each whose prominence is at least that of a simulated peak ([`peaks::MIN_PROMINENCE`]).
+    /// `None` if no curve has one in the span.
+    fn peak(&self, at: f64) -> Option<LinearPeak> {
+        let k = ((1.0 + LINEAR_SPAN).ln() / (1.0 + LINEAR_STEP).ln()).round() as i32;
+        let speeds: Vec<f64> = (-k..=k).map(|i| at * (1.0 + LINEAR_STEP).powi(i)).collect();
+        let levels: Vec<[f64; 3]> = speeds
+            .iter()
+            .map(|&n| {
+                let f = self.per_rpm * n;
+                mesh_response(self.d, self.modes, self.exc, f)
+                    .map_or([f64::NAN; 3], |r| linear_levels(self.d, &r, f))
+            })
+            .collect();
+        let mut best: Option<LinearPeak> = None;
+        for (c, curve) in ["rim", "acc-sun", "acc-ring"].into_iter().enumerate() {
+            let y: Vec<f64> = levels.iter().map(|l| l[c]).collect();
+            for i in peaks::local_maxima(&y) {
+                let n = peaks::vertex(&speeds[i - 1..=i + 1], &y[i - 1..=i + 1]);
+                if best.is_none_or(|b| (n - at).abs() < (b.sun_speed_rpm - at).abs()) {
+                    best = Some(LinearPeak {
+                        sun_speed_rpm: n,
+                        curve,
+                    });
+                }
+            }
+        }
+        best
+    }
+}
+
+/// A row's predicted speed: the carrier-frame speed, the map's t = 0 speed where the
+/// carrier-frame analysis failed (rpm).
+pub fn predicted_rpm(r: &ForcedRow) -> f64 {
+    if r.carrier_speed_rpm.is_finite() {
+        r.carrier_speed_rpm
+    } else {
+        r.sun_speed_rpm
     }
 }
 

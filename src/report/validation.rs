@@ -628,9 +628,17 @@ fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
          the harmonic balance of the full nonlinear mesh law on the same speeds \
          (`solve::balance`, 8 mesh harmonics, each speed continued from the one below), the \
          periodic orbit's mean RMS relative accelerations; its peak nearest the map's speed, \
-         and the largest share of the cycle its orbits are out of contact. Where that share is \
-         not zero the speed checked against the simulation is the balance's peak (the map's \
-         speed with no balance peak in the window), else the map's. It needs equations that \
+         and the largest share of the cycle its orbits are out of contact. Linear peak: the \
+         local maximum nearest the predicted speed of the map's linear response of all modes \
+         and both harmonics together (`solve::modal_forces::mesh_response` on a 0.2 % grid over \
+         ±4 %: the ring modes' rim-probe displacement and the mean RMS relative accelerations, \
+         prominence ≥ 2 % as for a simulated peak; `post::resonance_forces::LinearPeak`); a row \
+         whose linear peak is not within 1 % of its speed is no peak of its own (merged, *: \
+         with a neighbour whose half-power band overlaps its own, or on another mode's flank). \
+         The speed checked against the simulation is the balance's peak where the balance's \
+         orbits lose contact in the window (the map's or linear peak's speed with no balance \
+         peak there), else the linear peak for a merged row whose predicted opening is below 1 (the \
+         linear response is then the one to trust), else the map's. It needs equations that \
          repeat every mesh cycle: the rigid ring's, or a flexible ring's in the carrier frame \
          when its modes come in exact twins; the shipped Table-2 set (twins split by \
          0.02–0.2 %, the m = 2 coupling mode without a twin) has none (–). Runs: \
@@ -641,6 +649,16 @@ fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
     ));
 }
 
+/// The linear-peak cell of a prediction: speed and curve, `*` where the row merges (no linear
+/// peak within 1 % of its speed).
+fn linear_cell(r: &crate::post::resonance_forces::ForcedRow) -> String {
+    match (r.linear_peak, r.distinct) {
+        (Some(k), Some(true)) => format!("{:.2} {}", k.sun_speed_rpm, k.curve),
+        (Some(k), _) => format!("{:.2} {} *", k.sun_speed_rpm, k.curve),
+        (None, _) => "none *".into(),
+    }
+}
+
 /// §4.1's first table: each significant prediction and the simulated peak near it.
 fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
     t.header(&[
@@ -648,6 +666,7 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
         "ring",
         "predicted (rpm)",
         "t = 0 modes (rpm)",
+        "linear peak (rpm)",
         "mode",
         "l",
         "f (Hz)",
@@ -677,6 +696,7 @@ fn prediction_rows(t: &mut Table, runs: &[verify::Verification]) {
                     v.ring.to_string(),
                     format!("{:.2}", verify::predicted_rpm(r)),
                     format!("{:.2}", r.sun_speed_rpm),
+                    linear_cell(r),
                     r.mode.to_string(),
                     r.harmonic.to_string(),
                     format!("{:.2}", r.frequency_hz),
@@ -790,12 +810,25 @@ fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
         let missed = v.predictions.iter().filter(|p| !p.found);
         (missed.filter(|p| p.nonperiodic_runs > 0).count(), 0)
     });
-    let (balance_found, balance_used) = count(&|v| {
-        let used = v
+    let checked = |at: verify::CheckedAt| {
+        count(&|v| {
+            let used = v.predictions.iter().filter(|p| p.checked_at == at);
+            (used.clone().filter(|p| p.found).count(), used.count())
+        })
+    };
+    let (balance_found, balance_used) = checked(verify::CheckedAt::Balance);
+    let (linear_peak_found, linear_peak_used) = checked(verify::CheckedAt::LinearPeak);
+    let (absent, _) = count(&|v| {
+        let n = v
             .predictions
             .iter()
-            .filter(|p| p.checked_rpm != verify::predicted_rpm(&p.prediction));
-        (used.clone().filter(|p| p.found).count(), used.count())
+            .filter(|p| {
+                p.peak.is_none()
+                    && p.prediction.distinct == Some(false)
+                    && p.prediction.linear_peak.is_none()
+            })
+            .count();
+        (n, 0)
     });
     let (unforecast, lost) = count(&|v| {
         let lost = v.predictions.iter().filter(|p| p.contact_loss_max > 0.0);
@@ -809,12 +842,14 @@ fn verification_summary(t: &mut Table, runs: &[verify::Verification]) {
         "\nFound: {found} of {predicted} predictions; matched: {matched} of {peaks} simulated \
          peaks. Of the {missed} missed predictions, {missed_nonlinear} have contact loss in \
          their window, {missed_nonperiodic} a quasi-periodic or chaotic orbit at some speed of \
-         it (no periodic prediction, linear or balanced, describes those runs). The target is \
-         every row. These rows measure this code's prediction \
+         it (no periodic prediction, linear or balanced, describes those runs); {absent} are \
+         rows the map marks as merged with no linear peak within ±4 % (no peak of their own is \
+         predicted) where the simulation has none either. The target is every row. These rows measure this code's prediction \
          against its own simulation (no published value), so they are not counted among the \
          checks. In the linear regime (no contact loss in the window) {linear_found} of \
          {linear} predictions are found. The balance's peak is the speed checked for \
-         {balance_used} rows, {balance_found} of them found.\n\n\
+         {balance_used} rows, {balance_found} of them found; the linear peak for \
+         {linear_peak_used} merged rows, {linear_peak_found} of them found.\n\n\
          Contact loss forecast: of the {forecast} predictions whose opening is ≥ 1, {opened} \
          lose contact in the simulation; of the {lost} that lose contact, {unforecast} have an \
          opening below 1 (the linear response leaves out the stiffness fluctuation acting on the \

@@ -297,6 +297,10 @@ pub struct MeshResponse {
     pub static_m: Vec<f64>,
     /// Complex amplitude of each mesh's deflection per harmonic, `[mesh][l − 1]` (m).
     pub amplitude_m: Vec<Vec<(f64, f64)>>,
+    /// Complex amplitude per harmonic of the ring modes' radial displacement at the rim probe,
+    /// Σ_k probe_k X_k,l, `[l − 1]` (m; empty for a rigid ring). The ring body's translation
+    /// seen at the probe, which the carrier's turn modulates, is not in it.
+    pub rim_m: Vec<(f64, f64)>,
 }
 
 /// Samples per mesh cycle and harmonic at which [`MeshResponse::opening`] looks for the least
@@ -342,10 +346,19 @@ pub fn mesh_response(
     let n = d.n();
     let ph = &exc.meshes;
     let mut amplitude_m = vec![Vec::with_capacity(exc.harmonics as usize); ph.len()];
+    let mut rim_m = Vec::new();
     for l in 1..=exc.harmonics {
         let w = 2.0 * PI * f64::from(l) * f_mesh_hz;
         let (fr, fi) = excitation(ph, n, l, w);
         let x = solve_harmonic(d, modes, w, &fr, &fi)?;
+        if let Some(r) = d.ring() {
+            let at = |off: usize| -> f64 {
+                (0..r.modes.len())
+                    .map(|k| r.probe(k) * x[off + r.first + k])
+                    .sum()
+            };
+            rim_m.push((at(0), at(n)));
+        }
         for (m, out) in ph.iter().zip(&mut amplitude_m) {
             let (er, ei) = m.error[(l - 1) as usize];
             let (s, c) = (-2.0 * PI * f64::from(l) * m.lag).sin_cos();
@@ -360,6 +373,7 @@ pub fn mesh_response(
     Ok(MeshResponse {
         static_m: ph.iter().map(|m| m.static_m).collect(),
         amplitude_m,
+        rim_m,
     })
 }
 

@@ -38,8 +38,10 @@ use serde::Serialize;
 use crate::model::lumped::MeshKind;
 use crate::model::system::System;
 use crate::post::orbit::OrbitKind;
+use crate::post::peaks::{local_maxima, vertex};
 use crate::post::record::{METRIC_COLUMNS, Value};
-use crate::post::resonance_forces::{ForcedMap, ForcedRow, SIGNIFICANT_SHARE};
+pub use crate::post::resonance_forces::predicted_rpm;
+use crate::post::resonance_forces::{ForcedMap, ForcedRow, SIGNIFICANT_SHARE, fill_linear_peaks};
 use crate::solve::balance;
 use crate::solve::dynamics::SolveError;
 use crate::solve::run::Caches;
@@ -54,9 +56,7 @@ pub const PEAK_SHARE: f64 = 0.2;
 /// the largest (rows below it are listed by the map but drive nothing visible).
 pub const MATCH_SHARE: f64 = 0.01;
 
-/// Smallest prominence of a local maximum, as a share of its height: smaller bumps are the
-/// scatter of the steady-state metrics, not resonances.
-pub const MIN_PROMINENCE: f64 = 0.02;
+pub use crate::post::peaks::MIN_PROMINENCE;
 
 /// The curves searched for peaks: (metric column, short name). The rim fluctuation exists for
 /// a flexible ring only.
@@ -176,9 +176,37 @@ pub struct PredictionCheck {
     /// Runs in the window.
     pub window_runs: usize,
     /// The speed checked (rpm): the balance's peak where its orbits lose contact in the
-    /// window (the nonlinear regime, where the peak leaves the linear map's speed), else the
-    /// map's carrier-frame speed.
+    /// window (the nonlinear regime, where the peak leaves the linear map's speed); else the
+    /// peak of the map's linear response of all modes together where the row is no peak of its
+    /// own there ([`ForcedRow::distinct`] false: it merges with a neighbour's resonance or sits
+    /// on a background) and that response keeps the meshes closed (opening < 1, so it is the
+    /// response to trust); else the map's carrier-frame speed.
     pub checked_rpm: f64,
+    /// Which of those `checked_rpm` is.
+    pub checked_at: CheckedAt,
+}
+
+/// The source of [`PredictionCheck::checked_rpm`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CheckedAt {
+    /// The map's carrier-frame speed of the row.
+    Map,
+    /// The row's [`ForcedRow::linear_peak`].
+    LinearPeak,
+    /// The harmonic balance's peak.
+    Balance,
+}
+
+impl CheckedAt {
+    /// The name in the text table and the validation document.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::Map => "map",
+            Self::LinearPeak => "linear peak",
+            Self::Balance => "balance",
+        }
+    }
 }
 
 /// A simulated peak above [`PEAK_SHARE`] and the prediction nearest to it.
@@ -263,7 +291,8 @@ pub fn verify(
 ) -> Result<Verification, VerifyError> {
     check_settings(s)?;
     let map = ForcedMap::new(sys, s.harmonics, caches)?;
-    let in_range = rows_in_range(&map, s);
+    let mut in_range = rows_in_range(&map, s);
+    fill_linear_peaks(sys, s.harmonics, caches, &mut in_range)?;
     let significant: Vec<ForcedRow> = in_range.iter().filter(|r| r.significant).cloned().collect();
     let speeds = grid(&significant, s);
     let plan = if speeds.is_empty() {
@@ -430,16 +459,6 @@ fn check_settings(s: &Settings) -> Result<(), VerifyError> {
     Ok(())
 }
 
-/// The predicted speed of a map row: its carrier-frame speed (the speed dependence of the
-/// modes included), or the map's speed where that analysis failed.
-pub fn predicted_rpm(r: &ForcedRow) -> f64 {
-    if r.carrier_speed_rpm.is_finite() {
-        r.carrier_speed_rpm
-    } else {
-        r.sun_speed_rpm
-    }
-}
-
 /// The speeds of the scan: the points from_rpm·(1 + step)^k inside some prediction's window
 /// [n(1 − span), n(1 + span)] ∩ [from, to], rounded to 0.01 rpm, ascending and distinct.
 fn grid(predictions: &[ForcedRow], s: &Settings) -> Vec<f64> {
@@ -592,51 +611,6 @@ fn peaks(
     out
 }
 
-/// Indices of the interior local maxima of `y` with prominence ≥ [`MIN_PROMINENCE`] · y_i
-/// (topographic prominence: walk each way to a higher sample or the end; the higher of the two
-/// minima on the way is the base). Non-finite samples end a walk.
-fn local_maxima(y: &[f64]) -> Vec<usize> {
-    let n = y.len();
-    let mut out = Vec::new();
-    for i in 1..n.saturating_sub(1) {
-        let h = y[i];
-        if !(h.is_finite() && h > y[i - 1] && h > y[i + 1]) {
-            continue;
-        }
-        let walk = |it: &mut dyn Iterator<Item = usize>| {
-            let mut lo = h;
-            for k in it {
-                if !y[k].is_finite() || y[k] > h {
-                    break;
-                }
-                lo = lo.min(y[k]);
-            }
-            lo
-        };
-        let left = walk(&mut (0..i).rev());
-        let right = walk(&mut (i + 1..n));
-        if h - left.max(right) >= MIN_PROMINENCE * h {
-            out.push(i);
-        }
-    }
-    out
-}
-
-/// Abscissa of the vertex of the parabola through three points (the middle one highest).
-fn vertex(x: &[f64], y: &[f64]) -> f64 {
-    let (x0, x1, x2) = (x[0], x[1], x[2]);
-    let (y0, y1, y2) = (y[0], y[1], y[2]);
-    let d = (x0 - x1) * (x0 - x2) * (x1 - x2);
-    let a = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / d;
-    let b = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / d;
-    let v = -b / (2.0 * a);
-    if v.is_finite() && v >= x0 && v <= x2 {
-        v
-    } else {
-        x1
-    }
-}
-
 /// What the harmonic balance says in a prediction's window.
 struct BalanceWindow {
     peak: Option<SimPeak>,
@@ -670,9 +644,12 @@ fn prediction_check(
         Some(b) => (b.peak, b.contact_loss, b.failed),
         None => (None, f64::NAN, 0),
     };
-    let n = match &balance_peak {
-        Some(k) if balance_contact_loss > 0.0 => k.sun_speed_rpm,
-        _ => map_rpm,
+    let (n, checked_at) = match (&balance_peak, p.distinct, p.linear_peak) {
+        (Some(k), _, _) if balance_contact_loss > 0.0 => (k.sun_speed_rpm, CheckedAt::Balance),
+        (_, Some(false), Some(lin)) if !p.contact_loss_predicted() => {
+            (lin.sun_speed_rpm, CheckedAt::LinearPeak)
+        }
+        _ => (map_rpm, CheckedAt::Map),
     };
     let peak = nearest(peaks, n, s.span);
     let difference = peak.as_ref().map(|k| (k.sun_speed_rpm - n) / n);
@@ -689,6 +666,7 @@ fn prediction_check(
         nonperiodic_runs: 0,
         window_runs: 0,
         checked_rpm: n,
+        checked_at,
     }
 }
 
@@ -810,7 +788,9 @@ impl fmt::Display for Verification {
             f,
             "{}: {} planets, {} ring; significant modal-force predictions in {}..{} rpm checked \
              against {} simulated speeds (±{:.1} % windows, {:.2} % steps); tolerance {:.1} % or \
-             2 steps",
+             2 steps; linear = the peak of the map's linear response of all modes nearest the \
+             prediction (* none within 1 %: the row merges into that peak, the speed checked \
+             unless the balance's is)",
             self.system,
             self.planets,
             self.ring,
@@ -823,8 +803,9 @@ impl fmt::Display for Verification {
         )?;
         writeln!(
             f,
-            "{:>10}  {:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  {:>5}  {:>7}  {:>7}  found",
+            "{:>10}  {:>10}  {:>10}  {:>2}  {:>4}  {:<14}  {:>7}  {:>10}  {:<8}  {:>8}  {:>5}  {:>7}  {:>7}  found",
             "pred rpm",
+            "linear",
             "balance",
             "l",
             "mode",
@@ -850,10 +831,16 @@ impl fmt::Display for Verification {
                 (Some(k), false) => format!("{:.2}", k.sun_speed_rpm),
                 (None, false) => "none".to_string(),
             };
+            let lin = match (r.linear_peak, r.distinct) {
+                (Some(k), Some(true)) => format!("{:.2}", k.sun_speed_rpm),
+                (Some(k), _) => format!("{:.2}*", k.sun_speed_rpm),
+                (None, _) => "none".to_string(),
+            };
             writeln!(
                 f,
-                "{:>10.2}  {:>10}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {:>5.2}  {:>6.1}%  {:>7}  {}",
+                "{:>10.2}  {:>10}  {:>10}  {:>2}  {:>4}  {:<14}  {:>6.1}%  {:>10}  {:<8}  {:>8}  {:>5.2}  {:>6.1}%  {:>7}  {}",
                 predicted_rpm(r),
+                lin,
                 bal,
                 r.harmonic,
                 r.mode,

@@ -486,10 +486,47 @@ fn verify_checks_a_contact_loss_row_at_the_balance_peak() {
     assert!((sim - map_rpm).abs() > 0.01 * map_rpm, "{row}");
     assert!((balance - sim).abs() <= 0.003 * sim, "{row}");
     assert_eq!(row["checked_rpm"].as_f64().unwrap(), balance, "{row}");
+    assert_eq!(row["checked_at"], "balance", "{row}");
     assert_eq!(row["found"], true, "{row}");
     // Every run of the window settles on a periodic orbit (the balance's own kind).
     assert_eq!(row["nonperiodic_runs"], 0, "{row}");
     assert!(row["window_runs"].as_u64().unwrap() >= 12, "{row}");
+}
+
+/// `--verify` on the flexible (Table-2) ring, N = 3, 3800–4100 rpm: the map's l = 2
+/// resonance of the rotational mode at 4937 Hz (4000.5 rpm) is no peak of its own. Its modal
+/// damping ratio (9.3 %) gives it a half-power band of about ±9 % of its speed, wider than the
+/// 8.5 % to its neighbour at 4550 Hz (3686 rpm, 8.3 %), so the two merge. The map's linear
+/// response of all modes together peaks on the rim at 3922.3 rpm (−1.95 %), and the simulation
+/// puts its rim peak at 3923.2 rpm (measured +0.02 %). Bounds: the linear peak within 0.3 % of
+/// the simulated one (parabolic vertices through 0.2 % and 0.5 % steps), the map's own speed
+/// more than 1 % away (so the test fails if the linear peak is not what is checked).
+#[test]
+fn verify_checks_a_merged_row_at_the_linear_peak() {
+    let v = verify_json("modal", "3800", "4100", &["--span", "3%", "--step", "0.5%"]);
+    let predictions = v["predictions"].as_array().unwrap();
+    let row = predictions
+        .iter()
+        .find(|p| p["prediction"]["harmonic"] == 2)
+        .unwrap_or_else(|| panic!("no l = 2 row: {predictions:?}"));
+    let map_rpm = row["prediction"]["carrier_speed_rpm"].as_f64().unwrap();
+    let sim = row["peak"]["sun_speed_rpm"].as_f64().unwrap();
+    let linear = &row["prediction"]["linear_peak"];
+    let lin = linear["sun_speed_rpm"].as_f64().unwrap();
+    assert_eq!(row["prediction"]["distinct"], false, "{row}");
+    assert_eq!(linear["curve"], "rim", "{row}");
+    assert!((sim - map_rpm).abs() > 0.01 * map_rpm, "{row}");
+    assert!((lin - sim).abs() <= 0.003 * sim, "{row}");
+    assert_eq!(row["checked_at"], "linear-peak", "{row}");
+    assert_eq!(row["checked_rpm"].as_f64().unwrap(), lin, "{row}");
+    assert_eq!(row["found"], true, "{row}");
+    // The l = 1 row of the same window is a peak of its own and keeps the map's speed.
+    let own = predictions
+        .iter()
+        .find(|p| p["prediction"]["harmonic"] == 1)
+        .unwrap_or_else(|| panic!("no l = 1 row: {predictions:?}"));
+    assert_eq!(own["prediction"]["distinct"], true, "{own}");
+    assert_eq!(own["checked_at"], "map", "{own}");
 }
 
 /// Bad `--verify` settings are input errors (exit 2) naming the flag, before any run.
