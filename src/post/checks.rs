@@ -404,6 +404,84 @@ mod tests {
         }
     }
 
+    /// Paper set, N = 3, rigid ring, fixed torque: the l = 1 resonance of the rotational mode
+    /// at 3463.5 Hz (5612 rpm) softens as the ring meshes open, and its periodic orbit, the
+    /// balance continued downward from 6500 rpm in 1 % steps, rises monotonically with the
+    /// contact loss (measured 1.70e4 m/s² at 6500 rpm, 3.12e4 at 4712 rpm, 3.19e4 at 4619 rpm,
+    /// ring meshes open 51–52 % of the cycle). The integration from its own start follows that
+    /// branch down to 4683 rpm (mean ring-mesh RMS 3.14e4 m/s²) and below it settles on the
+    /// other orbit of the coexistence band (docs/SOLVER.md; 1.43e4 m/s² at 4637 rpm), so its
+    /// peak (4705.6 rpm, −16 % from the linear speed) is where the run's start leaves the
+    /// resonant branch, not a maximum of the periodic orbit. Bounds: on the branch the two
+    /// within 2 % (8 harmonics, the integration's step error), below it the integration under
+    /// 60 % of the balance (the two orbits differ by a factor of 2.2).
+    #[test]
+    fn the_softened_branch_continues_below_the_simulated_jump() {
+        let settings = crate::solve::balance::BalanceSettings {
+            harmonics: 8,
+            samples: 256,
+            tolerance: 1e-7,
+            max_iterations: 30,
+        };
+        let caches = Caches::new();
+        let ring_mean = |v: &[f64], d: &crate::solve::dynamics::Dynamics| {
+            let x: Vec<f64> = (0..v.len())
+                .filter(|&j| d.meshes()[j].kind == MeshKind::RingPlanet)
+                .map(|j| v[j])
+                .collect();
+            metrics::mean(&x)
+        };
+        let mut guess: Option<Vec<f64>> = None;
+        let mut rpm = 6500.0f64;
+        let mut at = Vec::new();
+        while rpm > 4600.0 {
+            let speed = format!("{rpm}");
+            let sys = samples::paper_l_ring_with(&[
+                ("ring.model", "\"rigid\""),
+                ("operating.sun_speed_rpm", &speed),
+            ]);
+            let d = crate::solve::run::equations(&sys, &caches).unwrap();
+            let o = crate::solve::balance::periodic_orbit(&d, &settings, guess.as_deref())
+                .unwrap_or_else(|e| panic!("{rpm} rpm: {e}"));
+            at.push((
+                rpm,
+                ring_mean(&o.rms_rel_acc_m_s2, &d),
+                o.contact_loss_ring,
+                sys,
+            ));
+            guess = Some(o.coefficients);
+            rpm *= 0.99;
+        }
+        assert!(at.windows(2).all(|w| w[1].1 > w[0].1), "monotonic branch");
+        let integrate = |sys: &System| {
+            let Solved {
+                response: r,
+                dynamics: d,
+                ..
+            } = solve(sys, &caches).unwrap();
+            let sim: Vec<f64> = (0..r.meshes)
+                .map(|j| metrics::rms_ac(&r.column(&r.rel_acc, j)))
+                .collect();
+            ring_mean(&sim, &d)
+        };
+        let on = at.iter().find(|a| a.0 < 4750.0).unwrap();
+        let below = at.last().unwrap();
+        assert!(on.2 > 0.45 && below.2 > 0.45, "{} {}", on.2, below.2);
+        let (sim_on, sim_below) = (integrate(&on.3), integrate(&below.3));
+        assert!(
+            (sim_on / on.1 - 1.0).abs() < 0.02,
+            "{} rpm: {sim_on} against {}",
+            on.0,
+            on.1
+        );
+        assert!(
+            sim_below < 0.6 * below.1,
+            "{} rpm: {sim_below} against {}",
+            below.0,
+            below.1
+        );
+    }
+
     /// The fitted paper ring (built-in FE modes in exact twins) with its modal ring, N = 3: the
     /// carrier-frame balance against the integration of the fixed-frame equations with moving
     /// contact points, two formulations of one model. At 1128 rpm every mesh keeps contact,
