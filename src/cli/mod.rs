@@ -115,6 +115,10 @@ struct SystemArgs {
     /// Override the planet count (planets.count).
     #[arg(long)]
     planets: Option<i64>,
+    /// Set any system parameter by key path, e.g. --set planets.enforce_assembly=false
+    /// (repeatable; applied after the other options).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
     /// Machine-readable JSON on stdout (keys documented in docs/CLI.md).
     #[arg(long)]
     json: bool,
@@ -228,21 +232,29 @@ pub(crate) fn reader_beside(file: &Path) -> impl Fn(&str) -> Result<String, Stri
 /// Read and validate a system file with the common overrides applied, and load the files it
 /// names.
 fn load_system(a: &SystemArgs) -> Result<System, Failure> {
-    let mut sets = Vec::new();
-    if let Some(n) = a.planets {
-        sets.push(("planets.count".to_string(), n.to_string()));
-    }
-    load_system_with(&a.system, &sets)
+    load_system_with(&a.system, &system_overrides(a, None)?)
 }
 
-/// The `--set` overrides of `--planets N` and `--ring rigid|modal` (`modes`,
-/// `resonances`); any other ring model is bad input.
-pub(crate) fn system_overrides(
-    planets: Option<i64>,
-    ring: Option<&str>,
-) -> Result<Vec<(String, String)>, Failure> {
+/// `--set KEY=VALUE` arguments as key-path overrides; one without `=` is bad input.
+pub(crate) fn parse_sets(raw: &[String]) -> Result<Vec<(String, String)>, Failure> {
+    raw.iter()
+        .map(|s| {
+            s.split_once('=')
+                .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                .ok_or_else(|| {
+                    Failure::Input(format!(
+                        "--set {s}: expected KEY=VALUE, e.g. --set errors.sun.eccentricity_um=10"
+                    ))
+                })
+        })
+        .collect()
+}
+
+/// The key-path overrides of a system command: `--planets N`, `--ring rigid|modal` (`modes`,
+/// `resonances`; any other ring model is bad input), then the `--set` ones.
+fn system_overrides(a: &SystemArgs, ring: Option<&str>) -> Result<Vec<(String, String)>, Failure> {
     let mut sets = Vec::new();
-    if let Some(n) = planets {
+    if let Some(n) = a.planets {
         sets.push(("planets.count".to_string(), n.to_string()));
     }
     match ring {
@@ -254,6 +266,7 @@ pub(crate) fn system_overrides(
             )));
         }
     }
+    sets.extend(parse_sets(&a.sets)?);
     Ok(sets)
 }
 

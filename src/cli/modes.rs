@@ -25,7 +25,7 @@ pub(super) struct ModesArgs {
 }
 
 pub(super) fn run(a: &ModesArgs) -> Result<(), Failure> {
-    let sets = super::system_overrides(a.system.planets, a.ring.as_deref())?;
+    let sets = super::system_overrides(&a.system, a.ring.as_deref())?;
     let sys = load_system_with(&a.system.system, &sets)?;
     let result = if sys.ring().model == RingModelKind::Modal {
         coupled_modes(&sys, a.system.json)

@@ -138,7 +138,7 @@ fn forced_sets(a: &ResonancesArgs) -> Result<Vec<(String, String)>, Failure> {
             a.harmonics
         )));
     }
-    let sets = super::system_overrides(a.system.planets, a.ring.as_deref())?;
+    let sets = super::system_overrides(&a.system, a.ring.as_deref())?;
     Ok(sets)
 }
 

@@ -105,14 +105,7 @@ pub(super) fn run(a: &SimulateArgs) -> Result<(), Failure> {
     if let Some(n) = a.planets {
         sets.push(("planets.count".to_string(), n.to_string()));
     }
-    for s in &a.sets {
-        let Some((k, v)) = s.split_once('=') else {
-            return Err(Failure::Input(format!(
-                "--set {s}: expected KEY=VALUE, e.g. --set errors.sun.eccentricity_um=10"
-            )));
-        };
-        sets.push((k.trim().to_string(), v.trim().to_string()));
-    }
+    sets.extend(super::parse_sets(&a.sets)?);
     let coexist = coexist_options(a)?;
     let sys = load_system_with(&a.system, &sets)?;
     for w in sys.warnings() {

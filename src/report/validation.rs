@@ -606,7 +606,7 @@ fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
          `gearsweep resonances sweeps/systems/paper-l-ring.toml --planets N --ring RING --verify \
          --from-rpm {lo} --to-rpm {hi} --span {span}% --step {step}% --harmonics {VERIFY_HARMONICS}` \
          (`sweep::verify`): the modal-force map (docs/RING.md §2) at fixed torque {torque:.0} N·m, equal spacing \
-         forced for N = 4; every prediction whose response is ≥ 10 % of the largest in \
+         forced for N = 4 (add `--set planets.enforce_assembly=false`); every prediction whose response is ≥ 10 % of the largest in \
          {lo}–{hi} rpm (mesh harmonics 1 and 2; the predicted speed is where l·f_mesh meets the \
          mode's branch of the carrier-frame analysis, the map's t = 0 speed beside it) is \
          simulated on a geometric speed grid of {step} % steps over ±{span} % of \

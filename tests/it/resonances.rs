@@ -529,6 +529,31 @@ fn verify_checks_a_merged_row_at_the_linear_peak() {
     assert_eq!(own["checked_at"], "map", "{own}");
 }
 
+/// `--set` on a system command: 4 equally spaced planets cannot be assembled on the paper set,
+/// so `--planets 4` alone is an input error naming `planets.spacing`, and with
+/// `--set planets.enforce_assembly=false` (the paper's forced spacing, docs/VALIDATION.md §4.1)
+/// the map is of 4 planets; a `--set` without `=` is an input error naming the flag.
+#[test]
+fn system_commands_take_key_path_overrides() {
+    let p = system("paper-l-ring.toml");
+    let base = ["resonances", p.to_str().unwrap(), "--planets", "4"];
+    let out = run(&[&base[..], &["--convention", "modal-force"]].concat());
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("planets.spacing"));
+    let v = map(&[
+        "--planets",
+        "4",
+        "--set",
+        "planets.enforce_assembly=false",
+        "--convention",
+        "modal-force",
+    ]);
+    assert_eq!(v["planets"], 4, "{v}");
+    let out = run(&["info", p.to_str().unwrap(), "--set", "planets.count"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--set planets.count"));
+}
+
 /// Bad `--verify` settings are input errors (exit 2) naming the flag, before any run.
 #[test]
 fn verify_settings_are_checked() {
