@@ -187,13 +187,7 @@ impl ForcedMap {
             })
             .collect();
         rows.sort_by(|a, b| a.sun_speed_rpm.total_cmp(&b.sun_speed_rpm));
-        let lin = LinearCurves {
-            d: &d,
-            modes: &modes,
-            exc: &exc,
-            per_rpm,
-        };
-        rows.iter_mut().for_each(|r| lin.fill(r));
+        LinearCurves::fill_all(&d, &modes, &exc, per_rpm, &mut rows);
         Ok(Self {
             system: sys.name().to_string(),
             planets: sys.planets().count,
@@ -266,13 +260,7 @@ pub fn fill_linear_peaks(
     let per_rpm = sys
         .kinematics()
         .map_or(f64::NAN, |k| k.f_mesh / k.f_sun / 60.0);
-    let lin = LinearCurves {
-        d: &d,
-        modes: &modes,
-        exc: &exc,
-        per_rpm,
-    };
-    rows.iter_mut().for_each(|r| lin.fill(r));
+    LinearCurves::fill_all(&d, &modes, &exc, per_rpm, rows);
     Ok(())
 }
 
@@ -286,7 +274,24 @@ struct LinearCurves<'a> {
     per_rpm: f64,
 }
 
-impl LinearCurves<'_> {
+impl<'a> LinearCurves<'a> {
+    /// Sets the linear peaks of `rows` ([`Self::fill`]) from the curves of these matrices.
+    fn fill_all(
+        d: &'a Dynamics,
+        modes: &'a MeanModes,
+        exc: &'a Excitation,
+        per_rpm: f64,
+        rows: &mut [ForcedRow],
+    ) {
+        let lin = Self {
+            d,
+            modes,
+            exc,
+            per_rpm,
+        };
+        rows.iter_mut().for_each(|r| lin.fill(r));
+    }
+
     /// Sets a significant row's linear peak and whether it is distinct, if not yet set.
     fn fill(&self, r: &mut ForcedRow) {
         if !r.significant || r.distinct.is_some() {

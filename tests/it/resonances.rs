@@ -413,6 +413,19 @@ fn verify_json(ring: &str, from: &str, to: &str, extra: &[&str]) -> serde_json::
     run_json(&args)
 }
 
+/// The checked prediction of mesh harmonic `l` in a `--verify` report, with its map speed and
+/// its simulated peak's speed (rpm).
+fn harmonic_row(v: &serde_json::Value, l: u64) -> (&serde_json::Value, f64, f64) {
+    let predictions = v["predictions"].as_array().unwrap();
+    let row = predictions
+        .iter()
+        .find(|p| p["prediction"]["harmonic"] == l)
+        .unwrap_or_else(|| panic!("no l = {l} row: {predictions:?}"));
+    let map_rpm = row["prediction"]["carrier_speed_rpm"].as_f64().unwrap();
+    let sim = row["peak"]["sun_speed_rpm"].as_f64().unwrap_or(f64::NAN);
+    (row, map_rpm, sim)
+}
+
 /// `--verify`, cut down to N = 3, flexible ring, 700–1400 rpm, mesh harmonics 1 and 2: every
 /// significant prediction (response ≥ 10 % of the largest in the range) has a simulated peak
 /// within 1 % of its carrier-frame speed (docs/VALIDATION.md §4.1 is the full table), and the
@@ -471,13 +484,7 @@ fn verify_finds_the_n3_flexible_rim_peaks() {
 #[test]
 fn verify_checks_a_contact_loss_row_at_the_balance_peak() {
     let v = verify_json("rigid", "2600", "3000", &["--span", "3%", "--step", "0.5%"]);
-    let predictions = v["predictions"].as_array().unwrap();
-    let row = predictions
-        .iter()
-        .find(|p| p["prediction"]["harmonic"] == 2)
-        .unwrap_or_else(|| panic!("no l = 2 row: {predictions:?}"));
-    let map_rpm = row["prediction"]["carrier_speed_rpm"].as_f64().unwrap();
-    let sim = row["peak"]["sun_speed_rpm"].as_f64().unwrap();
+    let (row, map_rpm, sim) = harmonic_row(&v, 2);
     let balance = row["balance_peak"]["sun_speed_rpm"].as_f64().unwrap();
     assert!(
         row["balance_contact_loss"].as_f64().unwrap() > 0.05,
@@ -504,13 +511,7 @@ fn verify_checks_a_contact_loss_row_at_the_balance_peak() {
 #[test]
 fn verify_checks_a_merged_row_at_the_linear_peak() {
     let v = verify_json("modal", "3800", "4100", &["--span", "3%", "--step", "0.5%"]);
-    let predictions = v["predictions"].as_array().unwrap();
-    let row = predictions
-        .iter()
-        .find(|p| p["prediction"]["harmonic"] == 2)
-        .unwrap_or_else(|| panic!("no l = 2 row: {predictions:?}"));
-    let map_rpm = row["prediction"]["carrier_speed_rpm"].as_f64().unwrap();
-    let sim = row["peak"]["sun_speed_rpm"].as_f64().unwrap();
+    let (row, map_rpm, sim) = harmonic_row(&v, 2);
     let linear = &row["prediction"]["linear_peak"];
     let lin = linear["sun_speed_rpm"].as_f64().unwrap();
     assert_eq!(row["prediction"]["distinct"], false, "{row}");
@@ -521,10 +522,7 @@ fn verify_checks_a_merged_row_at_the_linear_peak() {
     assert_eq!(row["checked_rpm"].as_f64().unwrap(), lin, "{row}");
     assert_eq!(row["found"], true, "{row}");
     // The l = 1 row of the same window is a peak of its own and keeps the map's speed.
-    let own = predictions
-        .iter()
-        .find(|p| p["prediction"]["harmonic"] == 1)
-        .unwrap_or_else(|| panic!("no l = 1 row: {predictions:?}"));
+    let (own, _, _) = harmonic_row(&v, 1);
     assert_eq!(own["prediction"]["distinct"], true, "{own}");
     assert_eq!(own["checked_at"], "map", "{own}");
 }
