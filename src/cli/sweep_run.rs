@@ -20,7 +20,7 @@ use signal_hook::consts::{SIGINT, SIGTERM, SIGUSR1, SIGUSR2};
 use crate::cli::Failure;
 use crate::sweep::plan::Plan;
 use crate::sweep::progress::Reporter;
-use crate::sweep::runner::{self, EngineError, RunOptions, ShardSel, Stop};
+use crate::sweep::runner::{self, EngineError, RunOptions, ShardSel, Stop, Summary};
 use crate::sweep::store::{self, Layout, StoreError};
 
 /// Arguments of `run`.
@@ -270,45 +270,32 @@ fn signal_name(sig: usize) -> String {
         .map_or_else(|| format!("signal {sig}"), str::to_string)
 }
 
-pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
-    // First, so that a signal during the start-up (plan, scan) finds the handlers in place.
-    let stop = stop_on_signals()?;
-    let plan = Plan::load(&a.sweep, a.yes)?;
-    let shard = select_shard(a.shard.as_deref(), a.shards, plan.output().shards)?;
-    let in_shard = plan.shard_range(shard.index, shard.count);
-    let threads = worker_threads(a.threads, in_shard.end - in_shard.start)?;
-    check_out(&a.out, a.resume)?;
-    let layout = Layout::new(&a.out);
-    // Freeze the inputs into the dataset (or check them against its frozen copies), then run
-    // the sweep re-planned from there: every run reads the copies the dataset keeps.
-    let store_failure = |e: StoreError| match e {
+/// A store error as bad input (a dataset of another sweep or layout, or no dataset) or as an
+/// engine error.
+fn store_failure(e: StoreError) -> Failure {
+    match e {
         e @ (StoreError::WrongSweep { .. }
         | StoreError::LayoutMismatch { .. }
         | StoreError::NotADataset(_)) => Failure::Input(e.to_string()),
         e => Failure::Engine(e.into()),
-    };
-    store::open_dataset(&layout, &plan, shard.count, a.resume).map_err(store_failure)?;
-    let plan = store::replan_frozen(&layout, &plan).map_err(store_failure)?;
-    let label = format!("{} shard {}/{}", plan.name(), shard.index, shard.count);
-    let reporter = Reporter::new(&label, a.quiet);
-    let opts = RunOptions {
-        threads,
-        shard,
-        resume: a.resume,
-    };
-    // The run function: the solver's, which continues chains.
-    let simulate = &runner::Simulate;
-    let s =
-        runner::run_shard_until(&plan, &layout, opts, simulate, &reporter, &stop).map_err(|e| {
-            match e {
-                EngineError::Store(
-                    e @ (StoreError::WrongSweep { .. }
-                    | StoreError::LayoutMismatch { .. }
-                    | StoreError::NotADataset(_)),
-                ) => Failure::Input(e.to_string()),
-                e => Failure::Engine(e.into()),
-            }
-        })?;
+    }
+}
+
+/// An error of the shard's run as bad input (the store errors [`store_failure`] takes as
+/// such) or as an engine error.
+fn engine_failure(e: EngineError) -> Failure {
+    match e {
+        EngineError::Store(
+            e @ (StoreError::WrongSweep { .. }
+            | StoreError::LayoutMismatch { .. }
+            | StoreError::NotADataset(_)),
+        ) => Failure::Input(e.to_string()),
+        e => Failure::Engine(e.into()),
+    }
+}
+
+/// The shard's quarantined parts and plausibility warnings, on stderr.
+fn print_warnings(s: &Summary) {
     for q in &s.quarantined {
         eprintln!("quarantined damaged part: {q}");
     }
@@ -321,24 +308,13 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
             s.warned_now
         );
     }
-    let out = a.out.display().to_string();
-    let report = RunReport {
-        sweep: plan.name(),
-        next: next_steps(&out, shard, s.failed_total),
-        out,
-        shard: shard.index,
-        shards: shard.count,
-        in_shard: s.in_shard,
-        already_done: s.already_done,
-        computed: s.computed,
-        failed_now: s.failed_now,
-        failed_total: s.failed_total,
-        quarantined: &s.quarantined,
-        seconds: s.seconds,
-        interrupted: s.interrupted.map(signal_name),
-    };
-    if a.json {
-        super::print_report(&report)?;
+}
+
+/// The summary: `report` as one JSON object with `--json` (`json`), else the text lines
+/// under `label`, on stdout.
+fn print_summary(json: bool, label: &str, s: &Summary, report: &RunReport) -> Result<(), Failure> {
+    if json {
+        super::print_report(report)?;
     } else {
         outln!(
             "{label}: {} runs in shard, {} done before, {} computed now ({} failed), {} failed in all, {:.2} s",
@@ -355,17 +331,67 @@ pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
             report.next.join("; ")
         );
     }
+    Ok(())
+}
+
+/// The exit status of the shard's summary `s`; an interruption is said on stderr.
+fn outcome(s: &Summary) -> Outcome {
     if let Some(sig) = s.interrupted {
         let left = s.in_shard - s.already_done - s.computed;
         eprintln!(
             "interrupted by {}: every finished run is committed, {left} of the shard's runs are still to do; resume with the same command",
             signal_name(sig)
         );
-        return Ok(Outcome::Interrupted);
+        return Outcome::Interrupted;
     }
-    Ok(if s.failed_total > 0 {
+    if s.failed_total > 0 {
         Outcome::SomeFailed
     } else {
         Outcome::Ok
-    })
+    }
+}
+
+pub(crate) fn run(a: &RunArgs) -> Result<Outcome, Failure> {
+    // First, so that a signal during the start-up (plan, scan) finds the handlers in place.
+    let stop = stop_on_signals()?;
+    let plan = Plan::load(&a.sweep, a.yes)?;
+    let shard = select_shard(a.shard.as_deref(), a.shards, plan.output().shards)?;
+    let in_shard = plan.shard_range(shard.index, shard.count);
+    let threads = worker_threads(a.threads, in_shard.end - in_shard.start)?;
+    check_out(&a.out, a.resume)?;
+    let layout = Layout::new(&a.out);
+    // Freeze the inputs into the dataset (or check them against its frozen copies), then run
+    // the sweep re-planned from there: every run reads the copies the dataset keeps.
+    store::open_dataset(&layout, &plan, shard.count, a.resume).map_err(store_failure)?;
+    let plan = store::replan_frozen(&layout, &plan).map_err(store_failure)?;
+    let label = format!("{} shard {}/{}", plan.name(), shard.index, shard.count);
+    let reporter = Reporter::new(&label, a.quiet);
+    let opts = RunOptions {
+        threads,
+        shard,
+        resume: a.resume,
+    };
+    // The run function: the solver's, which continues chains.
+    let simulate = &runner::Simulate;
+    let s = runner::run_shard_until(&plan, &layout, opts, simulate, &reporter, &stop)
+        .map_err(engine_failure)?;
+    print_warnings(&s);
+    let out = a.out.display().to_string();
+    let report = RunReport {
+        sweep: plan.name(),
+        next: next_steps(&out, shard, s.failed_total),
+        out,
+        shard: shard.index,
+        shards: shard.count,
+        in_shard: s.in_shard,
+        already_done: s.already_done,
+        computed: s.computed,
+        failed_now: s.failed_now,
+        failed_total: s.failed_total,
+        quarantined: &s.quarantined,
+        seconds: s.seconds,
+        interrupted: s.interrupted.map(signal_name),
+    };
+    print_summary(a.json, &label, &s, &report)?;
+    Ok(outcome(&s))
 }

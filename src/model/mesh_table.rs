@@ -90,73 +90,15 @@ pub fn parse_mesh_table(file: &str, text: &str) -> Result<MeshTable, SpecError> 
     for rec in lines {
         let (line, fields) = (rec.line, rec.fields);
         last_line = line;
-        let get = |c: usize| -> Result<f64, SpecError> {
-            let name = COLUMNS[c].name;
-            let pos = index[c].expect("present column");
-            let v = fields.get(pos).map_or("", String::as_str);
-            if v.is_empty() {
-                return Err(err(file, Some(line), name, "value is missing"));
-            }
-            let x: f64 = v.parse().map_err(|_| {
-                err(
-                    file,
-                    Some(line),
-                    name,
-                    format!("must be a number (got `{v}`)"),
-                )
-            })?;
-            if !x.is_finite() {
-                return Err(err(
-                    file,
-                    Some(line),
-                    name,
-                    format!("must be a finite number (got `{v}`)"),
-                ));
-            }
-            Ok(x)
+        let row = Row {
+            file,
+            line,
+            fields: &fields,
+            index: &index,
         };
-        if fields.len() > names.len() {
-            return Err(err(
-                file,
-                Some(line),
-                "",
-                format!(
-                    "row has {} values but the header names {} columns",
-                    fields.len(),
-                    names.len()
-                ),
-            ));
-        }
-        let t = get(0)?;
-        if !(0.0..1.0).contains(&t) {
-            return Err(err(
-                file,
-                Some(line),
-                TAU,
-                format!("must lie in [0, 1) (got {t})"),
-            ));
-        }
-        if let Some(&prev) = tau.last()
-            && t <= prev
-        {
-            return Err(err(
-                file,
-                Some(line),
-                TAU,
-                format!("must be strictly increasing (got {t} after {prev})"),
-            ));
-        }
-        let k = get(1)?;
-        if k <= 0.0 {
-            return Err(err(
-                file,
-                Some(line),
-                STIFFNESS,
-                format!("must be positive (got {k})"),
-            ));
-        }
+        let (t, k) = row.tau_and_stiffness(names.len(), tau.last().copied())?;
         if let Some(v) = lte.as_mut() {
-            v.push(get(2)? * 1e-6);
+            v.push(row.value(2)? * 1e-6);
         }
         tau.push(t);
         stiffness.push(k);
@@ -174,6 +116,99 @@ pub fn parse_mesh_table(file: &str, text: &str) -> Result<MeshTable, SpecError> 
         stiffness,
         lte,
     })
+}
+
+/// One data row of a mesh table, with what its messages name.
+struct Row<'a> {
+    /// File label for messages.
+    file: &'a str,
+    /// 1-based line of the row.
+    line: usize,
+    /// The row's fields.
+    fields: &'a [String],
+    /// Position of each of [`COLUMNS`] in the row (`None`: column absent).
+    index: &'a [Option<usize>],
+}
+
+impl Row<'_> {
+    /// The finite number in column `c` of [`COLUMNS`] (a present column), in its unit.
+    fn value(&self, c: usize) -> Result<f64, SpecError> {
+        let (file, line) = (self.file, self.line);
+        let name = COLUMNS[c].name;
+        let pos = self.index[c].expect("present column");
+        let v = self.fields.get(pos).map_or("", String::as_str);
+        if v.is_empty() {
+            return Err(err(file, Some(line), name, "value is missing"));
+        }
+        let x: f64 = v.parse().map_err(|_| {
+            err(
+                file,
+                Some(line),
+                name,
+                format!("must be a number (got `{v}`)"),
+            )
+        })?;
+        if !x.is_finite() {
+            return Err(err(
+                file,
+                Some(line),
+                name,
+                format!("must be a finite number (got `{v}`)"),
+            ));
+        }
+        Ok(x)
+    }
+
+    /// The row's τ (mesh-cycle fraction, after `prev`, the previous row's) and stiffness
+    /// (N/m), checked, with the row no wider than the header's `columns`.
+    fn tau_and_stiffness(
+        &self,
+        columns: usize,
+        prev: Option<f64>,
+    ) -> Result<(f64, f64), SpecError> {
+        let (file, line) = (self.file, self.line);
+        if self.fields.len() > columns {
+            return Err(err(
+                file,
+                Some(line),
+                "",
+                format!(
+                    "row has {} values but the header names {} columns",
+                    self.fields.len(),
+                    columns
+                ),
+            ));
+        }
+        let t = self.value(0)?;
+        if !(0.0..1.0).contains(&t) {
+            return Err(err(
+                file,
+                Some(line),
+                TAU,
+                format!("must lie in [0, 1) (got {t})"),
+            ));
+        }
+        if let Some(prev) = prev
+            && t <= prev
+        {
+            return Err(err(
+                file,
+                Some(line),
+                TAU,
+                format!("must be strictly increasing (got {t} after {prev})"),
+            ));
+        }
+        let k = self.value(1)?;
+        if k <= 0.0 {
+            return Err(err(
+                file,
+                Some(line),
+                STIFFNESS,
+                format!("must be positive (got {k})"),
+            ));
+        }
+        Ok((t, k))
+    }
 }
 
 /// Periodic linear interpolation of (xs, ys), xs strictly increasing in [0, 1), at x.

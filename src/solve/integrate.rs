@@ -419,6 +419,172 @@ fn rk4(d: &Dynamics, p: &Plan, q: Vec<f64>, v: Vec<f64>) -> Result<Response, Sol
     Ok(rec.r)
 }
 
+/// Newmark's β of the average-acceleration rule.
+const NEWMARK_BETA: f64 = 0.25;
+/// Newmark's γ of the average-acceleration rule.
+const NEWMARK_GAMMA: f64 = 0.5;
+/// Newton iterations a Newmark step may take before it fails to converge.
+const NEWMARK_MAX_ITER: usize = 30;
+
+/// Trial state and Newton workspace of a Newmark step, allocated once before the time-step
+/// loop.
+struct NewmarkWork {
+    /// Step size (s).
+    h: f64,
+    /// 1 / (β h²) (1/s²): ∂a/∂q of the trial accelerations.
+    c0: f64,
+    /// γ / (β h) (1/s): ∂v/∂q of the trial velocities.
+    c1: f64,
+    /// Trial displacements at t + h (m).
+    qn: Vec<f64>,
+    /// Trial velocities at t + h (m/s).
+    vn: Vec<f64>,
+    /// Trial accelerations at t + h (m/s²).
+    an: Vec<f64>,
+    /// Tangent ∂R/∂q of the residual, `n × n` row-major (N/m).
+    jac: Vec<f64>,
+    /// Residual R (N).
+    res: Vec<f64>,
+    /// Newton iterations in all.
+    iterations: usize,
+}
+
+impl NewmarkWork {
+    /// The workspace of `n` degrees of freedom for steps of `h` (s).
+    fn new(n: usize, h: f64) -> Self {
+        Self {
+            h,
+            c0: 1.0 / (NEWMARK_BETA * h * h),
+            c1: NEWMARK_GAMMA / (NEWMARK_BETA * h),
+            qn: vec![0.0; n],
+            vn: vec![0.0; n],
+            an: vec![0.0; n],
+            jac: vec![0.0; n * n],
+            res: vec![0.0; n],
+            iterations: 0,
+        }
+    }
+
+    /// Trial accelerations `an` (m/s²) and velocities `vn` (m/s) from the trial displacements
+    /// `qn` (m) and the step's start (q m, v m/s, a m/s²).
+    #[inline]
+    fn trial_rates(&mut self, q: &[f64], v: &[f64], a: &[f64]) {
+        let (h, c0) = (self.h, self.c0);
+        let (qn, vn, an) = (&self.qn, &mut self.vn, &mut self.an);
+        for i in 0..q.len() {
+            an[i] = c0 * (qn[i] - q[i] - h * v[i]) - (0.5 / NEWMARK_BETA - 1.0) * a[i];
+            vn[i] = v[i] + h * ((1.0 - NEWMARK_GAMMA) * a[i] + NEWMARK_GAMMA * an[i]);
+        }
+    }
+
+    /// Residual `res` (N) and tangent `jac` (N/m) at the trial state at `t1` (s); the trial
+    /// mesh states into `states`.
+    #[inline]
+    fn residual(&mut self, d: &Dynamics, t1: f64, states: &mut [MeshState]) {
+        let (n, c0, c1) = (d.n, self.c0, self.c1);
+        let (qn, vn, an) = (&self.qn, &self.vn, &self.an);
+        let (jac, res) = (&mut self.jac, &mut self.res);
+        // Residual R = M a + C v + K q + Σ F g − f.
+        for i in 0..n {
+            let mut s = d.mass[i] * an[i] - d.f_ext[i];
+            for j in 0..n {
+                s += d.k_lin[i * n + j] * qn[j] + d.c_lin[i * n + j] * vn[j];
+            }
+            res[i] = s;
+        }
+        for i in 0..n * n {
+            jac[i] = d.k_lin[i] + c1 * d.c_lin[i];
+        }
+        for i in 0..n {
+            jac[i * n + i] += c0 * d.mass[i];
+        }
+        for j in 0..d.meshes.len() {
+            let st = d.mesh_state(j, t1, qn, vn);
+            states[j] = st;
+            let mesh = &d.meshes[j];
+            let f = st.force + st.impact;
+            let g = d.mesh_gradient(j, t1);
+            for &(i, gi) in &g {
+                res[i] += f * gi;
+            }
+            let active = st.force != 0.0;
+            if active {
+                let kt = st.k + c1 * mesh.c;
+                crate::model::lumped::add_rank_one(jac, n, kt, &g);
+            }
+        }
+    }
+
+    /// One Newton correction: solves `jac` dx = −`res` and adds dx to `qn`; returns the
+    /// largest |dx| and the largest |qn| (m).
+    #[inline]
+    fn correct(&mut self) -> (f64, f64) {
+        let n = self.qn.len();
+        let (jac, res, qn) = (&self.jac, &self.res, &mut self.qn);
+        let jm = Mat::<f64>::from_fn(n, n, |i, j| jac[i * n + j]);
+        let rhs = Mat::<f64>::from_fn(n, 1, |i, _| -res[i]);
+        let dx = jm.partial_piv_lu().solve(&rhs);
+        let mut norm = 0.0f64;
+        let mut scale = 0.0f64;
+        for i in 0..n {
+            qn[i] += dx[(i, 0)];
+            norm = norm.max(dx[(i, 0)].abs());
+            scale = scale.max(qn[i].abs());
+        }
+        (norm, scale)
+    }
+
+    /// Newton iterations on the contact law from the step's start (q m, v m/s, a m/s²) to
+    /// `t1` (s): the converged displacements into `qn` (m), or [`SolveError::NoConvergence`].
+    fn iterate(
+        &mut self,
+        d: &Dynamics,
+        t1: f64,
+        q: &[f64],
+        v: &[f64],
+        a: &[f64],
+        states: &mut [MeshState],
+    ) -> Result<(), SolveError> {
+        self.qn.copy_from_slice(q);
+        for _ in 0..NEWMARK_MAX_ITER {
+            self.iterations += 1;
+            self.trial_rates(q, v, a);
+            self.residual(d, t1, states);
+            let (norm, scale) = self.correct();
+            if !norm.is_finite() {
+                break;
+            }
+            if norm <= 1e-12 * scale.max(1e-9) {
+                return Ok(());
+            }
+        }
+        Err(SolveError::NoConvergence {
+            t: t1,
+            speed_rpm: d.speed_rpm,
+        })
+    }
+
+    /// Take the converged trial state as the state at `t1` (s): q (m), v (m/s), a (m/s²) and
+    /// the mesh states.
+    fn accept(
+        &mut self,
+        d: &Dynamics,
+        t1: f64,
+        q: &mut [f64],
+        v: &mut [f64],
+        a: &mut [f64],
+        states: &mut [MeshState],
+    ) {
+        self.trial_rates(q, v, a);
+        q.copy_from_slice(&self.qn);
+        v.copy_from_slice(&self.vn);
+        a.copy_from_slice(&self.an);
+        for j in 0..d.meshes.len() {
+            states[j] = d.mesh_state(j, t1, q, v);
+        }
+    }
+}
+
 /// Newmark average acceleration with Newton iterations on the contact law.
 fn newmark(
     d: &Dynamics,
@@ -426,9 +592,6 @@ fn newmark(
     mut q: Vec<f64>,
     mut v: Vec<f64>,
 ) -> Result<Response, SolveError> {
-    const BETA: f64 = 0.25;
-    const GAMMA: f64 = 0.5;
-    const MAX_ITER: usize = 30;
     let n = d.n;
     let m = d.meshes.len();
     let h = p.dt;
@@ -438,14 +601,7 @@ fn newmark(
     let mut rec = Recorder::new(d, p);
     let mut tt = d.time_terms();
     let transient = p.transient_steps;
-    let c0 = 1.0 / (BETA * h * h);
-    let c1 = GAMMA / (BETA * h);
-    let mut iterations = 0;
-    let mut qn = vec![0.0; n];
-    let mut vn = vec![0.0; n];
-    let mut an = vec![0.0; n];
-    let mut jac = vec![0.0; n * n];
-    let mut res = vec![0.0; n];
+    let mut w = NewmarkWork::new(n, h);
     let mut step = 0;
     while step < transient + p.steady_steps {
         let t = step as f64 * h;
@@ -454,77 +610,8 @@ fn newmark(
             rec.record(d, step - transient, &tt, &q, &a, &states);
         }
         let t1 = t + h;
-        qn.copy_from_slice(&q);
-        let mut converged = false;
-        for _ in 0..MAX_ITER {
-            iterations += 1;
-            for i in 0..n {
-                an[i] = c0 * (qn[i] - q[i] - h * v[i]) - (0.5 / BETA - 1.0) * a[i];
-                vn[i] = v[i] + h * ((1.0 - GAMMA) * a[i] + GAMMA * an[i]);
-            }
-            // Residual R = M a + C v + K q + Σ F g − f.
-            for i in 0..n {
-                let mut s = d.mass[i] * an[i] - d.f_ext[i];
-                for j in 0..n {
-                    s += d.k_lin[i * n + j] * qn[j] + d.c_lin[i * n + j] * vn[j];
-                }
-                res[i] = s;
-            }
-            for i in 0..n * n {
-                jac[i] = d.k_lin[i] + c1 * d.c_lin[i];
-            }
-            for i in 0..n {
-                jac[i * n + i] += c0 * d.mass[i];
-            }
-            for j in 0..m {
-                let st = d.mesh_state(j, t1, &qn, &vn);
-                states[j] = st;
-                let mesh = &d.meshes[j];
-                let f = st.force + st.impact;
-                let g = d.mesh_gradient(j, t1);
-                for &(i, gi) in &g {
-                    res[i] += f * gi;
-                }
-                let active = st.force != 0.0;
-                if active {
-                    let kt = st.k + c1 * mesh.c;
-                    crate::model::lumped::add_rank_one(&mut jac, n, kt, &g);
-                }
-            }
-            let jm = Mat::<f64>::from_fn(n, n, |i, j| jac[i * n + j]);
-            let rhs = Mat::<f64>::from_fn(n, 1, |i, _| -res[i]);
-            let dx = jm.partial_piv_lu().solve(&rhs);
-            let mut norm = 0.0f64;
-            let mut scale = 0.0f64;
-            for i in 0..n {
-                qn[i] += dx[(i, 0)];
-                norm = norm.max(dx[(i, 0)].abs());
-                scale = scale.max(qn[i].abs());
-            }
-            if !norm.is_finite() {
-                break;
-            }
-            if norm <= 1e-12 * scale.max(1e-9) {
-                converged = true;
-                break;
-            }
-        }
-        if !converged {
-            return Err(SolveError::NoConvergence {
-                t: t1,
-                speed_rpm: d.speed_rpm,
-            });
-        }
-        for i in 0..n {
-            an[i] = c0 * (qn[i] - q[i] - h * v[i]) - (0.5 / BETA - 1.0) * a[i];
-            vn[i] = v[i] + h * ((1.0 - GAMMA) * a[i] + GAMMA * an[i]);
-        }
-        q.copy_from_slice(&qn);
-        v.copy_from_slice(&vn);
-        a.copy_from_slice(&an);
-        for j in 0..m {
-            states[j] = d.mesh_state(j, t1, &q, &v);
-        }
+        w.iterate(d, t1, &q, &v, &a, &mut states)?;
+        w.accept(d, t1, &mut q, &mut v, &mut a, &mut states);
         if step % 64 == 63 {
             check(d, t1, &q)?;
         }
@@ -533,7 +620,7 @@ fn newmark(
     check(d, step as f64 * h, &q)?;
     rec.r.t0 = transient as f64 * h;
     rec.r.steps = step;
-    rec.r.iterations = iterations;
+    rec.r.iterations = w.iterations;
     rec.r.end_q = q;
     rec.r.end_v = v;
     Ok(rec.r)

@@ -420,9 +420,9 @@ fn retention(a: &K8sArgs) -> Result<(Option<u32>, u64), Failure> {
     Ok((ttl, max_failed))
 }
 
-pub(crate) fn run(a: &K8sArgs) -> Result<(), Failure> {
-    // Validate the sweep now, so a bad file fails here and not in every pod.
-    let plan = crate::cli::load_sharded(&a.sweep, a.shards)?;
+/// `--shards`, `--parallel`, `--cpu`, `--image` and `--memory` checked; the parallel pods
+/// asked for (default: one per shard).
+fn check_pod_flags(a: &K8sArgs) -> Result<u64, Failure> {
     // Kubernetes caps completions of an Indexed Job at 100 000.
     if a.shards > 100_000 {
         return Err(Failure::Input(format!(
@@ -446,6 +446,11 @@ pub(crate) fn run(a: &K8sArgs) -> Result<(), Failure> {
             a.memory
         )));
     }
+    Ok(parallel)
+}
+
+/// `--mount`, `--inputs-mount`, `--uid` and `--pvc` checked.
+fn check_volume_flags(a: &K8sArgs) -> Result<(), Failure> {
     if !a.mount.starts_with('/') || !a.inputs_mount.starts_with('/') || a.mount == a.inputs_mount {
         return Err(Failure::Input(format!(
             "--mount `{}` / --inputs-mount `{}`: two different absolute paths in the pod",
@@ -473,16 +478,22 @@ pub(crate) fn run(a: &K8sArgs) -> Result<(), Failure> {
             a.pvc
         )));
     }
-    let name = match &a.name {
-        Some(n) if is_dns_label(n) => n.clone(),
-        Some(n) => {
-            return Err(Failure::Input(format!(
-                "--name `{n}`: a Job name must be a DNS label (lowercase letters, digits and `-`, at most 63)"
-            )));
-        }
-        None => job_name(plan.name()),
-    };
-    let (ttl, max_failed) = retention(a)?;
+    Ok(())
+}
+
+/// The Job name: `--name` (a DNS label), else one made from the sweep's name `sweep_name`.
+fn job_name_flag(a: &K8sArgs, sweep_name: &str) -> Result<String, Failure> {
+    match &a.name {
+        Some(n) if is_dns_label(n) => Ok(n.clone()),
+        Some(n) => Err(Failure::Input(format!(
+            "--name `{n}`: a Job name must be a DNS label (lowercase letters, digits and `-`, at most 63)"
+        ))),
+        None => Ok(job_name(sweep_name)),
+    }
+}
+
+/// `--mount` and `--inputs-mount` hold no control character and no `:`.
+fn check_mount_chars(a: &K8sArgs) -> Result<(), Failure> {
     for (flag, p) in [("--mount", &a.mount), ("--inputs-mount", &a.inputs_mount)] {
         if p.chars().any(char::is_control) || p.contains(':') {
             return Err(Failure::Input(format!(
@@ -492,6 +503,37 @@ pub(crate) fn run(a: &K8sArgs) -> Result<(), Failure> {
             )));
         }
     }
+    Ok(())
+}
+
+/// The manifest `text` into the file `output` (its path on stdout, the `kubectl apply`
+/// command on stderr), else onto stdout (a closed stdout ends the process with status 0).
+fn write_manifest(output: Option<&Path>, text: &str) -> Result<(), Failure> {
+    match output {
+        Some(p) => {
+            std::fs::write(p, text)
+                .map_err(|e| Failure::Engine(anyhow::anyhow!("{}: {e}", p.display())))?;
+            outln!("{}", p.display());
+            eprintln!("create with: kubectl apply -f {}", p.display());
+        }
+        None => {
+            use std::io::Write as _;
+            if std::io::stdout().write_all(text.as_bytes()).is_err() {
+                std::process::exit(0);
+            }
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn run(a: &K8sArgs) -> Result<(), Failure> {
+    // Validate the sweep now, so a bad file fails here and not in every pod.
+    let plan = crate::cli::load_sharded(&a.sweep, a.shards)?;
+    let parallel = check_pod_flags(a)?;
+    check_volume_flags(a)?;
+    let name = job_name_flag(a, plan.name())?;
+    let (ttl, max_failed) = retention(a)?;
+    check_mount_chars(a)?;
     let files = match a.inputs {
         InputsFrom::Configmap => Some(inputs::InputFiles::collect(&a.sweep)?),
         InputsFrom::Volume => None,
@@ -522,21 +564,7 @@ pub(crate) fn run(a: &K8sArgs) -> Result<(), Failure> {
         inputs: files.as_ref().map(|f| (f, a.inputs_mount.as_str())),
     }
     .render();
-    match &a.output {
-        Some(p) => {
-            std::fs::write(p, &text)
-                .map_err(|e| Failure::Engine(anyhow::anyhow!("{}: {e}", p.display())))?;
-            outln!("{}", p.display());
-            eprintln!("create with: kubectl apply -f {}", p.display());
-        }
-        None => {
-            use std::io::Write as _;
-            if std::io::stdout().write_all(text.as_bytes()).is_err() {
-                std::process::exit(0);
-            }
-        }
-    }
-    Ok(())
+    write_manifest(a.output.as_deref(), &text)
 }
 
 #[cfg(test)]
