@@ -261,20 +261,7 @@ impl System {
         let material = Material::from_raw(map, raw.material.as_ref())?;
         // The planet count first: its rule is reported before any gear rule.
         let count = Planets::count_from_raw(map, raw.planets.count)?;
-        let gears = raw
-            .gears
-            .as_ref()
-            .map(|g| GearSet::from_raw(map, g, raw.mesh.as_ref()))
-            .transpose()?;
-        let planets = Planets::from_raw(map, &raw.planets, count, gears.as_ref(), &mut warnings)?;
-        let gears = gears.map(|mut g| {
-            g.adjacent_planet_clearance = geometry::adjacent_planet_clearance(
-                &planets.angles,
-                g.carrier_radius,
-                g.planet.tip,
-            );
-            g
-        });
+        let (gears, planets) = gears_and_planets(map, &raw, count, &mut warnings)?;
         let operating = Operating::from_raw(map, &raw.operating)?;
         let mut lumped = LumpedParams::from_raw(map, &raw, gears.as_ref(), &material)?;
         let errors = excitation::errors(map, raw.errors.as_ref(), count)?;
@@ -285,22 +272,8 @@ impl System {
         let mesh_stiffness =
             MeshStiffness::from_raw(map, raw.mesh.as_ref(), gears.as_ref(), &lumped, read)?;
         ignored_mesh_keys(map, &raw, mesh_stiffness.variation())?;
-        if let Some(g) = &gears {
-            let mm = g.carrier_radius_mismatch / g.module;
-            if mm > 0.02 {
-                warnings.push(format!(
-                    "the sun–planet and ring–planet working centre distances differ by {:.3} mm \
-                     ({mm:.3} m_n)",
-                    g.carrier_radius_mismatch * 1e3
-                ));
-            }
-        }
-        let name = raw.name.clone().unwrap_or_else(|| {
-            std::path::Path::new(map.file())
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "system".into())
-        });
+        warnings.extend(gears.as_ref().and_then(centre_distance_warning));
+        let name = system_name(&raw, map);
         let ring_body = RingBody::from_raw(map, raw.ring.as_ref(), gears.as_ref())?
             .with_fe(map, &ring, &material, cache)?;
         structure_supports(&raw, &ring_body, ring.stiffness_scale, &mut lumped);
@@ -452,6 +425,50 @@ fn structure_supports(raw: &RawSystem, body: &RingBody, scale: f64, lumped: &mut
     if s.and_then(|s| s.ring_torsional_n_per_m).is_none() {
         lumped.ku_ring = scale * k.torsional_on_radius(lumped.ring.radius);
     }
+}
+
+/// The tooth geometry (if any) and the planets, in the order their rules are reported, with
+/// each gear set's adjacent-planet tip clearance (m) filled in from the planet angles.
+fn gears_and_planets(
+    map: &SourceMap,
+    raw: &RawSystem,
+    count: usize,
+    warnings: &mut Vec<String>,
+) -> Result<(Option<GearSet>, Planets), SpecError> {
+    let gears = raw
+        .gears
+        .as_ref()
+        .map(|g| GearSet::from_raw(map, g, raw.mesh.as_ref()))
+        .transpose()?;
+    let planets = Planets::from_raw(map, &raw.planets, count, gears.as_ref(), warnings)?;
+    let gears = gears.map(|mut g| {
+        g.adjacent_planet_clearance =
+            geometry::adjacent_planet_clearance(&planets.angles, g.carrier_radius, g.planet.tip);
+        g
+    });
+    Ok((gears, planets))
+}
+
+/// The warning when the two working centre distances differ by more than 0.02 m_n.
+fn centre_distance_warning(g: &GearSet) -> Option<String> {
+    let mm = g.carrier_radius_mismatch / g.module;
+    (mm > 0.02).then(|| {
+        format!(
+            "the sun–planet and ring–planet working centre distances differ by {:.3} mm \
+             ({mm:.3} m_n)",
+            g.carrier_radius_mismatch * 1e3
+        )
+    })
+}
+
+/// The system's name: `name` if given, else the system file's stem, else "system".
+fn system_name(raw: &RawSystem, map: &SourceMap) -> String {
+    raw.name.clone().unwrap_or_else(|| {
+        std::path::Path::new(map.file())
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "system".into())
+    })
 }
 
 /// A `[lumped]` mesh stiffness is used only by `mesh.time_varying = "constant"`; under any

@@ -16,6 +16,7 @@ use crate::post::orbit::{self, OrbitOptions};
 use crate::post::record::{Channel, METRIC_COLUMNS, OutputOptions, RunOutput, Value};
 use crate::post::spectrum::amplitude_spectrum;
 use crate::solve::dynamics::SolveError;
+use crate::solve::dynamics::ring_coupling::RingCoupling;
 use crate::solve::inputs::InputError;
 use crate::solve::integrate::{self, Response};
 use crate::solve::run::{Caches, Handover, Solved, solve_from};
@@ -70,45 +71,8 @@ pub fn rim_stats(s: &Solved) -> Option<RimStats> {
     let weight: Vec<f64> = (0..nm)
         .map(|k| ring.probe(k) / d.k_lin()[(ring.first + k) * d.n() + ring.first + k])
         .collect();
-    let cmul = |x: (f64, f64), y: (f64, f64)| (x.0 * y.0 - x.1 * y.1, x.0 * y.1 + x.1 * y.0);
-    let z_m: Vec<(f64, f64)> = (0..=ring.max_order)
-        .map(|m| {
-            let mut a = (0.0, 0.0);
-            for (cf, &w) in ring
-                .coef
-                .iter()
-                .zip(&weight)
-                .filter(|(cf, _)| cf.order == m)
-            {
-                let z = cmul((cf.a, -cf.b), (cf.cos_o, -cf.sin_o));
-                a = (a.0 + w * z.0, a.1 + w * z.1);
-            }
-            let mut b = (0.0, 0.0);
-            for &(p, f) in &f_mean {
-                let (sn, cs) = (m as f64 * ring.angles[p]).sin_cos();
-                b = (b.0 + f * cs, b.1 + f * sn);
-            }
-            let z = cmul(a, b);
-            (-z.0, -z.1)
-        })
-        .collect();
-    let (sd, cd) = (ring.omega_c * r.dt).sin_cos();
-    let mut z = (1.0, 0.0);
-    let mut qs = vec![0.0; r.samples];
-    for (i, w) in qs.iter_mut().enumerate() {
-        if i % 1024 == 0 {
-            let (sn, cs) = (ring.omega_c * (r.t0 + i as f64 * r.dt)).sin_cos();
-            z = (cs, sn);
-        }
-        let mut p = (1.0, 0.0);
-        let mut acc = z_m[0].0;
-        for zm in &z_m[1..] {
-            p = cmul(p, z);
-            acc += zm.0 * p.0 - zm.1 * p.1;
-        }
-        *w = acc;
-        z = cmul(z, (cd, sd));
-    }
+    let z_m = quasi_static_phasors(ring, &weight, &f_mean);
+    let qs = quasi_static_rim(ring, r, &z_m);
     let fl: Vec<f64> = r.rim.iter().zip(&qs).map(|(a, b)| a - b).collect();
     let p2p = |x: &[f64]| {
         x.iter().copied().fold(f64::NEG_INFINITY, f64::max)
@@ -132,6 +96,58 @@ pub fn rim_stats(s: &Solved) -> Option<RimStats> {
         modal_rms,
         quasi_static: qs,
     })
+}
+
+/// The complex product of two (re, im) pairs.
+fn cmul(x: (f64, f64), y: (f64, f64)) -> (f64, f64) {
+    (x.0 * y.0 - x.1 * y.1, x.0 * y.1 + x.1 * y.0)
+}
+
+/// The quasi-static phasors Z_m (m) of orders m = 0..=max_order from the modal weights
+/// probe_k / K_kk (m/N) and the mean ring–planet forces (planet, F̄_p in N).
+fn quasi_static_phasors(
+    ring: &RingCoupling,
+    weight: &[f64],
+    f_mean: &[(usize, f64)],
+) -> Vec<(f64, f64)> {
+    (0..=ring.max_order)
+        .map(|m| {
+            let mut a = (0.0, 0.0);
+            for (cf, &w) in ring.coef.iter().zip(weight).filter(|(cf, _)| cf.order == m) {
+                let z = cmul((cf.a, -cf.b), (cf.cos_o, -cf.sin_o));
+                a = (a.0 + w * z.0, a.1 + w * z.1);
+            }
+            let mut b = (0.0, 0.0);
+            for &(p, f) in f_mean {
+                let (sn, cs) = (m as f64 * ring.angles[p]).sin_cos();
+                b = (b.0 + f * cs, b.1 + f * sn);
+            }
+            let z = cmul(a, b);
+            (-z.0, -z.1)
+        })
+        .collect()
+}
+
+/// The quasi-static rim displacement (m) at each sample: Σ_m Re(Z_m e^{imΩ_c t}).
+fn quasi_static_rim(ring: &RingCoupling, r: &Response, z_m: &[(f64, f64)]) -> Vec<f64> {
+    let (sd, cd) = (ring.omega_c * r.dt).sin_cos();
+    let mut z = (1.0, 0.0);
+    let mut qs = vec![0.0; r.samples];
+    for (i, w) in qs.iter_mut().enumerate() {
+        if i % 1024 == 0 {
+            let (sn, cs) = (ring.omega_c * (r.t0 + i as f64 * r.dt)).sin_cos();
+            z = (cs, sn);
+        }
+        let mut p = (1.0, 0.0);
+        let mut acc = z_m[0].0;
+        for zm in &z_m[1..] {
+            p = cmul(p, z);
+            acc += zm.0 * p.0 - zm.1 * p.1;
+        }
+        *w = acc;
+        z = cmul(z, (cd, sd));
+    }
+    qs
 }
 
 /// Simulate one run of `system` with the caches `caches` (a fresh [`Caches`] for a lone run):

@@ -9,7 +9,7 @@ use arrow::array::{
     Array, BooleanArray, Float64Array, Int64Array, ListArray, StringArray,
     TimestampMicrosecondArray,
 };
-use arrow::datatypes::DataType;
+use arrow::datatypes::{DataType, Field};
 
 use crate::sweep::store::{self, Layout, Manifest};
 use crate::sweep::tables::TableKind;
@@ -346,78 +346,90 @@ fn read_runs_part(path: &Path) -> Result<Vec<RunRow>, ReportError> {
                 let cell = if c.is_null(i) {
                     Cell::Null
                 } else {
-                    match f.data_type() {
-                        DataType::Float64 => Cell::F64(
-                            c.as_any()
-                                .downcast_ref::<Float64Array>()
-                                .expect("float64")
-                                .value(i),
-                        ),
-                        DataType::Int64 => Cell::I64(
-                            c.as_any()
-                                .downcast_ref::<Int64Array>()
-                                .expect("int64")
-                                .value(i),
-                        ),
-                        DataType::Utf8 => Cell::Str(
-                            c.as_any()
-                                .downcast_ref::<StringArray>()
-                                .expect("utf8")
-                                .value(i)
-                                .to_string(),
-                        ),
-                        DataType::Boolean => Cell::Bool(
-                            c.as_any()
-                                .downcast_ref::<BooleanArray>()
-                                .expect("bool")
-                                .value(i),
-                        ),
-                        DataType::Timestamp(_, _) => Cell::I64(
-                            c.as_any()
-                                .downcast_ref::<TimestampMicrosecondArray>()
-                                .map_or(0, |a| a.value(i)),
-                        ),
-                        DataType::List(_) => Cell::List(list_at(
-                            c.as_any().downcast_ref::<ListArray>().expect("list"),
-                            i,
-                        )),
-                        other => {
-                            return Err(ReportError::Read {
-                                path: path.display().to_string(),
-                                msg: format!("column `{}` has unsupported type {other}", f.name()),
-                            });
-                        }
-                    }
+                    cell_at(path, f, c.as_ref(), i)?
                 };
                 cells.insert(f.name().clone(), cell);
             }
-            let run_id = match cells.get("run_id") {
-                Some(Cell::Str(s)) => s.clone(),
-                _ => {
-                    return Err(ReportError::Read {
-                        path: path.display().to_string(),
-                        msg: "column `run_id` missing".into(),
-                    });
-                }
-            };
-            let grid_index = match cells.get("grid_index") {
-                Some(Cell::I64(g)) => *g,
-                _ => {
-                    return Err(ReportError::Read {
-                        path: path.display().to_string(),
-                        msg: "column `grid_index` missing".into(),
-                    });
-                }
-            };
-            let ok = matches!(cells.get("status"), Some(Cell::Str(s)) if s == "ok");
-            out.push(RunRow {
-                run_id,
-                grid_index,
-                ok,
-                cells,
-                part: String::new(),
-            });
+            out.push(run_row(path, cells)?);
         }
     }
     Ok(out)
+}
+
+/// The non-null cell of column `c` (field `f`) at row `i` of the part file `path`; an
+/// unsupported column type is an error naming the column.
+fn cell_at(path: &Path, f: &Field, c: &dyn Array, i: usize) -> Result<Cell, ReportError> {
+    Ok(match f.data_type() {
+        DataType::Float64 => Cell::F64(
+            c.as_any()
+                .downcast_ref::<Float64Array>()
+                .expect("float64")
+                .value(i),
+        ),
+        DataType::Int64 => Cell::I64(
+            c.as_any()
+                .downcast_ref::<Int64Array>()
+                .expect("int64")
+                .value(i),
+        ),
+        DataType::Utf8 => Cell::Str(
+            c.as_any()
+                .downcast_ref::<StringArray>()
+                .expect("utf8")
+                .value(i)
+                .to_string(),
+        ),
+        DataType::Boolean => Cell::Bool(
+            c.as_any()
+                .downcast_ref::<BooleanArray>()
+                .expect("bool")
+                .value(i),
+        ),
+        DataType::Timestamp(_, _) => Cell::I64(
+            c.as_any()
+                .downcast_ref::<TimestampMicrosecondArray>()
+                .map_or(0, |a| a.value(i)),
+        ),
+        DataType::List(_) => Cell::List(list_at(
+            c.as_any().downcast_ref::<ListArray>().expect("list"),
+            i,
+        )),
+        other => {
+            return Err(ReportError::Read {
+                path: path.display().to_string(),
+                msg: format!("column `{}` has unsupported type {other}", f.name()),
+            });
+        }
+    })
+}
+
+/// A run row from its cells (keyed by column name) read from the part file `path`: `run_id`
+/// and `grid_index` are required, `ok` is `status == "ok"`.
+fn run_row(path: &Path, cells: BTreeMap<String, Cell>) -> Result<RunRow, ReportError> {
+    let run_id = match cells.get("run_id") {
+        Some(Cell::Str(s)) => s.clone(),
+        _ => {
+            return Err(ReportError::Read {
+                path: path.display().to_string(),
+                msg: "column `run_id` missing".into(),
+            });
+        }
+    };
+    let grid_index = match cells.get("grid_index") {
+        Some(Cell::I64(g)) => *g,
+        _ => {
+            return Err(ReportError::Read {
+                path: path.display().to_string(),
+                msg: "column `grid_index` missing".into(),
+            });
+        }
+    };
+    let ok = matches!(cells.get("status"), Some(Cell::Str(s)) if s == "ok");
+    Ok(RunRow {
+        run_id,
+        grid_index,
+        ok,
+        cells,
+        part: String::new(),
+    })
 }

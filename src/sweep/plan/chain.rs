@@ -12,7 +12,7 @@
 use toml::Value;
 
 use super::Ctx;
-use super::axes::{AxisColumn, AxisType, Dim};
+use super::axes::{AxisColumn, AxisType, Dim, Values};
 use crate::source::SpecError;
 use crate::sweep::spec::RawContinuation;
 
@@ -113,6 +113,35 @@ pub(super) fn build(
     columns: &[AxisColumn],
     dims: &[Dim],
 ) -> Result<ChainSpec, SpecError> {
+    let (dim, column, values) = continuation_axis(cx, raw, columns, dims)?;
+    let directions = directions(cx, raw)?;
+    let max_state_change = max_state_change(cx, raw)?;
+    let num = |v: &Value| match v {
+        Value::Integer(i) => *i as f64,
+        Value::Float(f) => *f,
+        _ => f64::NAN,
+    };
+    let mut ascending: Vec<u64> = (0..values.len()).collect();
+    ascending.sort_by(|&a, &b| num(&values.get(a)).total_cmp(&num(&values.get(b))));
+    Ok(ChainSpec {
+        key: raw.axis.clone(),
+        column,
+        dim,
+        directions,
+        ascending,
+        max_state_change,
+        values_text: values.hash_text(),
+    })
+}
+
+/// The continuation axis as (digit, column, values): an `[axes]` axis of one column of its
+/// own digit, numeric, with at least two values.
+fn continuation_axis(
+    cx: &Ctx,
+    raw: &RawContinuation,
+    columns: &[AxisColumn],
+    dims: &[Dim],
+) -> Result<(usize, usize, Values), SpecError> {
     let found = dims.iter().enumerate().find_map(|(i, d)| match d {
         Dim::Grid { columns: c, values } if c.len() == 1 && columns[c[0]].key == raw.axis => {
             Some((i, c[0], values[0].clone()))
@@ -160,41 +189,30 @@ pub(super) fn build(
             ),
         ));
     }
-    let directions = match raw.direction.as_str() {
-        "up" => vec![Direction::Up],
-        "down" => vec![Direction::Down],
-        "both" => vec![Direction::Up, Direction::Down],
-        other => {
-            return Err(cx.err(
-                "continuation.direction",
-                format!("the direction must be one of `up`, `down`, `both` (got `{other}`)"),
-            ));
-        }
-    };
-    let max_state_change = match raw.max_state_change {
-        None => DEFAULT_MAX_STATE_CHANGE,
-        Some(x) if x.is_finite() && x > 0.0 => x,
-        Some(x) => {
-            return Err(cx.err(
-                "continuation.max_state_change",
-                format!("must be a finite number > 0 (got {x})"),
-            ));
-        }
-    };
-    let num = |v: &Value| match v {
-        Value::Integer(i) => *i as f64,
-        Value::Float(f) => *f,
-        _ => f64::NAN,
-    };
-    let mut ascending: Vec<u64> = (0..values.len()).collect();
-    ascending.sort_by(|&a, &b| num(&values.get(a)).total_cmp(&num(&values.get(b))));
-    Ok(ChainSpec {
-        key: raw.axis.clone(),
-        column,
-        dim,
-        directions,
-        ascending,
-        max_state_change,
-        values_text: values.hash_text(),
-    })
+    Ok((dim, column, values))
+}
+
+/// The chain directions of `direction`: `up`, `down` or `both`.
+fn directions(cx: &Ctx, raw: &RawContinuation) -> Result<Vec<Direction>, SpecError> {
+    match raw.direction.as_str() {
+        "up" => Ok(vec![Direction::Up]),
+        "down" => Ok(vec![Direction::Down]),
+        "both" => Ok(vec![Direction::Up, Direction::Down]),
+        other => Err(cx.err(
+            "continuation.direction",
+            format!("the direction must be one of `up`, `down`, `both` (got `{other}`)"),
+        )),
+    }
+}
+
+/// `max_state_change` (relative), [`DEFAULT_MAX_STATE_CHANGE`] if unset; a finite number > 0.
+fn max_state_change(cx: &Ctx, raw: &RawContinuation) -> Result<f64, SpecError> {
+    match raw.max_state_change {
+        None => Ok(DEFAULT_MAX_STATE_CHANGE),
+        Some(x) if x.is_finite() && x > 0.0 => Ok(x),
+        Some(x) => Err(cx.err(
+            "continuation.max_state_change",
+            format!("must be a finite number > 0 (got {x})"),
+        )),
+    }
 }
