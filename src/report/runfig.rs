@@ -335,37 +335,7 @@ fn rim_figure(
     pred: Option<&Predictions>,
 ) -> Figure {
     let (id, f_mesh, f_c) = (h.id, h.f_mesh, h.f_c);
-    let idx = minmax_indices(&ts.values, 8000);
-    let (up, down) = envelope(&ts.x, &ts.values, f_mesh);
-    let hist = Panel {
-        title: format!("{}: rim radial displacement at the probe", h.head),
-        x_label: "time t (s)".into(),
-        y_label: "rim radial displacement (µm)".into(),
-        series: vec![
-            Series::new(
-                "rim displacement",
-                0,
-                Style::Thin,
-                series_pts(id, src, ts, &idx, UM),
-            ),
-            Series::new(
-                "envelope (max / min per mesh cycle)",
-                3,
-                Style::Line,
-                series_pts(id, src, ts, &up, UM),
-            ),
-            Series {
-                legend: false,
-                ..Series::new(
-                    "envelope min",
-                    3,
-                    Style::Line,
-                    series_pts(id, src, ts, &down, UM),
-                )
-            },
-        ],
-        ..Panel::default()
-    };
+    let hist = rim_history_panel(h, src, ts);
     let orders = marked_orders(pred, h.planets);
     let max_m = orders.iter().copied().max().unwrap_or(0);
     let mk = spectrum_marks(h, &orders);
@@ -414,6 +384,43 @@ fn rim_figure(
         panels: vec![hist, full, zoom],
         cols: 1,
         panel_size: (1200, 400),
+    }
+}
+
+/// The rim radial displacement (µm) at the probe over time, with its envelope (largest and
+/// smallest sample of each mesh cycle).
+fn rim_history_panel(h: &RunHead<'_>, src: &str, ts: &ChannelRow) -> Panel {
+    let (id, f_mesh) = (h.id, h.f_mesh);
+    let idx = minmax_indices(&ts.values, 8000);
+    let (up, down) = envelope(&ts.x, &ts.values, f_mesh);
+    Panel {
+        title: format!("{}: rim radial displacement at the probe", h.head),
+        x_label: "time t (s)".into(),
+        y_label: "rim radial displacement (µm)".into(),
+        series: vec![
+            Series::new(
+                "rim displacement",
+                0,
+                Style::Thin,
+                series_pts(id, src, ts, &idx, UM),
+            ),
+            Series::new(
+                "envelope (max / min per mesh cycle)",
+                3,
+                Style::Line,
+                series_pts(id, src, ts, &up, UM),
+            ),
+            Series {
+                legend: false,
+                ..Series::new(
+                    "envelope min",
+                    3,
+                    Style::Line,
+                    series_pts(id, src, ts, &down, UM),
+                )
+            },
+        ],
+        ..Panel::default()
     }
 }
 
