@@ -2,7 +2,12 @@
 //! parabola through the highest sample, shared by the resonance map's linear response
 //! ([`crate::post::resonance_forces`]) and the simulated scans of `sweep::verify`.
 //!
-//! Owns: [`MIN_PROMINENCE`], [`local_maxima`], [`vertex`].
+//! Owns: [`CURVE_NAMES`], [`MIN_PROMINENCE`], [`local_maxima`], [`vertex`].
+
+/// The short names of the curves searched for resonance peaks, simulated and predicted: the
+/// rim fluctuation (flexible ring) and the mean RMS relative acceleration of the sun and of
+/// the ring meshes.
+pub const CURVE_NAMES: [&str; 3] = ["rim", "acc-sun", "acc-ring"];
 
 /// Smallest prominence of a local maximum, as a share of its height: smaller bumps are the
 /// scatter of the steady-state metrics, not resonances.

@@ -206,8 +206,8 @@ impl ForcedMap {
     }
 }
 
-/// The three curves of the linear response at mesh frequency `f_mesh_hz`, as
-/// [`LinearPeak::curve`] names them: the ring modes' rim-probe displacement, peak-to-peak over
+/// The three curves of the linear response at mesh frequency `f_mesh_hz`, in the order of
+/// [`peaks::CURVE_NAMES`]: the ring modes' rim-probe displacement, peak-to-peak over
 /// a mesh cycle (m; 0 for a rigid ring), and the mean RMS relative acceleration of the sun and
 /// of the ring meshes, sqrt(Σ_l (2π l f_mesh)⁴ |δ_j,l|² / 2) (m/s²).
 fn linear_levels(d: &Dynamics, r: &MeshResponse, f_mesh_hz: f64) -> [f64; 3] {
@@ -222,24 +222,8 @@ fn linear_levels(d: &Dynamics, r: &MeshResponse, f_mesh_hz: f64) -> [f64; 3] {
         let k = usize::from(m.kind == MeshKind::RingPlanet);
         acc[k] = (acc[k].0 + ms.sqrt(), acc[k].1 + 1);
     }
-    let n = 64 * r.rim_m.len().max(1);
-    let rim: Vec<f64> = (0..n)
-        .map(|i| {
-            let tau = i as f64 / n as f64;
-            r.rim_m
-                .iter()
-                .enumerate()
-                .map(|(h, &(re, im))| {
-                    let (sn, cs) = (2.0 * std::f64::consts::PI * (h + 1) as f64 * tau).sin_cos();
-                    re * cs - im * sn
-                })
-                .sum()
-        })
-        .collect();
-    let p2p =
-        rim.iter().copied().fold(f64::MIN, f64::max) - rim.iter().copied().fold(f64::MAX, f64::min);
     let mean = |(s, c): (f64, usize)| if c > 0 { s / c as f64 } else { 0.0 };
-    [p2p, mean(acc[0]), mean(acc[1])]
+    [r.rim_p2p_m(), mean(acc[0]), mean(acc[1])]
 }
 
 /// Fill in [`ForcedRow::linear_peak`] and [`ForcedRow::distinct`] of the significant rows of
@@ -321,7 +305,7 @@ impl<'a> LinearCurves<'a> {
             })
             .collect();
         let mut best: Option<LinearPeak> = None;
-        for (c, curve) in ["rim", "acc-sun", "acc-ring"].into_iter().enumerate() {
+        for (c, curve) in peaks::CURVE_NAMES.into_iter().enumerate() {
             let y: Vec<f64> = levels.iter().map(|l| l[c]).collect();
             for i in peaks::local_maxima(&y) {
                 let n = peaks::vertex(&speeds[i - 1..=i + 1], &y[i - 1..=i + 1]);

@@ -317,22 +317,37 @@ impl MeshResponse {
             if s <= 0.0 {
                 continue;
             }
-            let n = OPENING_SAMPLES * amps.len().max(1);
-            let swing = (0..n)
-                .map(|i| {
-                    let tau = i as f64 / n as f64;
-                    let mut x = 0.0;
-                    for (h, &(re, im)) in amps.iter().enumerate() {
-                        let (sn, cs) = (2.0 * PI * (h + 1) as f64 * tau).sin_cos();
-                        x += re * cs - im * sn;
-                    }
-                    -x
-                })
-                .fold(0.0, f64::max);
+            let swing = harmonic_samples(amps).map(|x| -x).fold(0.0, f64::max);
             worst = worst.max(swing / s);
         }
         worst
     }
+
+    /// Peak-to-peak over a mesh cycle of the ring modes' rim-probe displacement
+    /// [`Self::rim_m`] (m; 0 for a rigid ring).
+    pub fn rim_p2p_m(&self) -> f64 {
+        let (lo, hi) = harmonic_samples(&self.rim_m)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            });
+        if hi >= lo { hi - lo } else { 0.0 }
+    }
+}
+
+/// Σ_l Re(A_l e^{i2πlτ}) of the harmonic amplitudes `amps` (`[l − 1]`) at
+/// [`OPENING_SAMPLES`] instants per harmonic of one mesh cycle τ ∈ [0, 1).
+fn harmonic_samples(amps: &[(f64, f64)]) -> impl Iterator<Item = f64> + '_ {
+    let n = OPENING_SAMPLES * amps.len().max(1);
+    (0..n).map(move |i| {
+        let tau = i as f64 / n as f64;
+        amps.iter()
+            .enumerate()
+            .map(|(h, &(re, im))| {
+                let (sn, cs) = (2.0 * PI * (h + 1) as f64 * tau).sin_cos();
+                re * cs - im * sn
+            })
+            .sum::<f64>()
+    })
 }
 
 /// [`MeshResponse`] of `d` under `exc` at mesh frequency `f_mesh_hz` (the matrices of

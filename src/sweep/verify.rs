@@ -38,7 +38,7 @@ use serde::Serialize;
 use crate::model::lumped::MeshKind;
 use crate::model::system::System;
 use crate::post::orbit::OrbitKind;
-use crate::post::peaks::{local_maxima, vertex};
+use crate::post::peaks::{CURVE_NAMES, local_maxima, vertex};
 use crate::post::record::{METRIC_COLUMNS, Value};
 pub use crate::post::resonance_forces::predicted_rpm;
 use crate::post::resonance_forces::{ForcedMap, ForcedRow, SIGNIFICANT_SHARE, fill_linear_peaks};
@@ -61,9 +61,9 @@ pub use crate::post::peaks::MIN_PROMINENCE;
 /// The curves searched for peaks: (metric column, short name). The rim fluctuation exists for
 /// a flexible ring only.
 pub const CURVES: [(&str, &str); 3] = [
-    ("rim_fluct_p2p_m", "rim"),
-    ("rms_rel_acc_sun_mean_m_s2", "acc-sun"),
-    ("rms_rel_acc_ring_mean_m_s2", "acc-ring"),
+    ("rim_fluct_p2p_m", CURVE_NAMES[0]),
+    ("rms_rel_acc_sun_mean_m_s2", CURVE_NAMES[1]),
+    ("rms_rel_acc_ring_mean_m_s2", CURVE_NAMES[2]),
 ];
 
 /// The contact-loss columns: a run whose meshes lose contact is in the nonlinear regime, where
@@ -366,6 +366,10 @@ fn rows_in_range(map: &ForcedMap, s: &Settings) -> Vec<ForcedRow> {
             let mut r = r.clone();
             r.response_share = if rmax > 0.0 { r.response_m / rmax } else { 0.0 };
             r.significant = r.response_share >= SIGNIFICANT_SHARE;
+            if !r.significant {
+                // The linear peak is a significant row's (ForcedRow::linear_peak).
+                (r.linear_peak, r.distinct) = (None, None);
+            }
             r
         })
         .collect()
