@@ -473,13 +473,15 @@ pub struct RingBody {
     pub structure: Option<RingStructure>,
     /// How a CalculiX `.frd` is read (`ring.source = "calculix"` only).
     pub calculix: Option<CalculixSettings>,
-    /// The structure's modes by the built-in FE ([`RingBody::with_fe`]: computed when a run
-    /// couples them, `ring.source = "structure"` with `ring.model = "modal"`).
+    /// The structure's modes by the built-in FE ([`RingBody::with_fe`]: computed for
+    /// `ring.source = "structure"`, whichever `ring.model`).
     pub fe_modes: Option<Arc<FeModes>>,
     /// The structure's static support stiffness at the mesh circle ([`RingBody::with_fe`],
     /// whenever a structure is given): the default supports of the rigid ring.
     pub support: Option<SupportStiffness>,
-    /// The default supports of the modal ring's body when the structure's modes are coupled:
+    /// The default supports of the modal ring's body when the structure's modes are coupled
+    /// (`ring.source = "structure"`; the rigid ring adds the modes' compliance in its mesh
+    /// patterns back, [`pattern_compliance`]):
     /// [`Self::support`] with the quasi-static radial compliance of the coupled m = 1 modes
     /// ([`ring_fe::statics::modal_radial_compliance`]) and the torsional compliance of the
     /// coupled m = 0 torsion modes ([`ring_fe::statics::modal_torsional_compliance`]) taken
@@ -533,8 +535,10 @@ impl RingBody {
 
     /// This body with the FE results a system needs, taken from (or computed into) `cache`:
     /// the structure's static support stiffness whenever a structure is given, and its modes
-    /// when `settings` couple them (`source = "structure"`, `model = "modal"`). A failed
-    /// analysis is an error at the `ring.structure` key of `map`.
+    /// when `settings` take the modes from it (`source = "structure"`: the modal ring couples
+    /// them, the rigid ring takes their quasi-static compliance at the meshes into its
+    /// supports, [`pattern_compliance`]). A failed analysis is an error at the
+    /// `ring.structure` key of `map`.
     pub fn with_fe(
         mut self,
         map: &SourceMap,
@@ -553,7 +557,7 @@ impl RingBody {
             .support_stiffness(&st.section, &elastic, &opts, &surface)
             .map_err(err)?;
         self.support = Some(*support);
-        if settings.source == RingSource::Structure && settings.model == RingModelKind::Modal {
+        if settings.source == RingSource::Structure {
             let fe = cache
                 .modes(&st.section, &elastic, &opts, &probes)
                 .map_err(err)?;
@@ -623,6 +627,59 @@ pub fn mesh_surface(st: &RingStructure) -> ring_fe::statics::Surface {
         z_min_m: 0.0,
         z_max_m: st.rim_width_m,
     }
+}
+
+/// The quasi-static compliance of ring modes at the ring meshes in the rigid ring's three
+/// patterns: the rotation u (every ring mesh deflected alike) and the translations x, y.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PatternCompliance {
+    /// Along the rotation pattern, on the lumped ring's u = r_b θ, m/N.
+    pub rotation_m_per_n: f64,
+    /// Along the translation patterns (the mean of x and y), m/N.
+    pub translation_m_per_n: f64,
+}
+
+/// The compliance that `modes` (per unit modal coordinate, stiffness M ω²) add at ring meshes
+/// whose planets sit at `angles` (rad, fixed frame, t = 0) with operating pressure angle
+/// `alpha_r`, in each pattern p of the rigid ring's mesh gradient (Lin & Parker 1999 eq. 2:
+/// 1 for u, −sin(ψ_n + α_r) for x, cos(ψ_n + α_r) for y): the work-equivalent
+/// pᵀ C p / (pᵀ p)² of the modes' compliance at the meshes C_ij = Σ_k G_ki G_kj / (M_k ω_k²),
+/// G_kn = −sin α_r w_k(ψ_n) + cos α_r v_k(ψ_n) as the coupled model has it. A rigid ring
+/// whose support has compliance c in pattern p answers a mesh load F p with the same work.
+///
+/// With N equally spaced planets the sums pick the harmonics the N meshes alias onto the
+/// rigid ring (docs/RING.md §7.3, "What N meshes see"): m ≡ 0 (mod N) onto u, each twin pair
+/// adding ((sin α_r R)² + (cos α_r T)²) / (M ω²) (an m = 0 mode (−sin α_r R + cos α_r T)² /
+/// (M ω²)), and m ≡ ±1 (mod N) onto x and y, each pair adding the same expression; the
+/// other harmonics add nothing.
+pub fn pattern_compliance(modes: &[RingMode], angles: &[f64], alpha_r: f64) -> PatternCompliance {
+    let (sa, ca) = alpha_r.sin_cos();
+    let hx: Vec<f64> = angles.iter().map(|&p| -(p + alpha_r).sin()).collect();
+    let hy: Vec<f64> = angles.iter().map(|&p| (p + alpha_r).cos()).collect();
+    let ones = vec![1.0; angles.len()];
+    let along = |p: &[f64], g: &[f64]| -> f64 {
+        let pp: f64 = p.iter().map(|v| v * v).sum();
+        let pg: f64 = p.iter().zip(g).map(|(a, b)| a * b).sum();
+        // One planet on the line x or y cannot load that translation: no compliance in it.
+        if pp < 1e-12 { 0.0 } else { pg * pg / (pp * pp) }
+    };
+    let mut out = PatternCompliance {
+        rotation_m_per_n: 0.0,
+        translation_m_per_n: 0.0,
+    };
+    for m in modes {
+        let g: Vec<f64> = angles
+            .iter()
+            .map(|&p| {
+                let (w, v) = m.shape_at(p);
+                -sa * w + ca * v
+            })
+            .collect();
+        let k = m.modal_stiffness();
+        out.rotation_m_per_n += along(&ones, &g) / k;
+        out.translation_m_per_n += 0.5 * (along(&hx, &g) + along(&hy, &g)) / k;
+    }
+    out
 }
 
 /// The FE material of `material` and the probes of `st` (mesh point, rim probe).

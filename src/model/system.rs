@@ -276,10 +276,18 @@ impl System {
         let name = system_name(&raw, map);
         let ring_body = RingBody::from_raw(map, raw.ring.as_ref(), gears.as_ref())?
             .with_fe(map, &ring, &material, cache)?;
-        structure_supports(&raw, &ring_body, ring.stiffness_scale, &mut lumped);
         let ring_input =
             RingInput::new(&ring, &ring_body, gears.as_ref(), &material, &lumped, &name);
         let ring_model = ring::load(&ring_input, read)?;
+        let rigid_modes = rigid_structure_modes(&ring, &ring_input, read)?;
+        structure_supports(
+            &raw,
+            &ring_body,
+            ring.stiffness_scale,
+            rigid_modes.as_deref(),
+            &planets.angles,
+            &mut lumped,
+        );
         warnings.extend(check::plausibility(&suspects(
             &operating,
             &damping,
@@ -383,9 +391,7 @@ pub fn ring_analysis_key(
     map: &SourceMap,
 ) -> Result<Option<crate::model::ring_fe::cache::Key>, SpecError> {
     let settings = excitation::ring(map, raw.ring.as_ref())?;
-    if settings.source != crate::model::raw::RingSource::Structure
-        || settings.model != crate::model::raw::RingModelKind::Modal
-    {
+    if settings.source != crate::model::raw::RingSource::Structure {
         return Ok(None);
     }
     let (material, gears) = material_and_gears(raw, map)?;
@@ -412,19 +418,55 @@ pub fn ring_analysis_key(
 /// radial support is the static one less the coupled m = 1 modes' quasi-static compliance and
 /// the torsional support the static one less the coupled m = 0 torsion modes' compliance
 /// (`RingBody::modal_support`: 1/k_θ,modal = 1/k_θ − Σ V̄_k²/(ω_k² R²) in rad/(N·m), then
-/// k_θ,modal / r² on u = r θ), so each compliance is counted once. Keys set in `[supports]`
-/// are kept.
-fn structure_supports(raw: &RawSystem, body: &RingBody, scale: f64, lumped: &mut LumpedParams) {
+/// k_θ,modal / r² on u = r θ), so each compliance is counted once. The rigid ring on a
+/// structure whose modes come from it (`rigid_modes`: `ring.source = "structure"`) rests on
+/// that modal body's supports with the modes' quasi-static compliance at the meshes at
+/// `angles` added in the rigid ring's patterns ([`ring::pattern_compliance`]): the modal ring
+/// with every mode taken quasi-statically, seen from the N meshes (docs/RING.md §7.3, "What
+/// N meshes see"). Keys set in `[supports]` are kept.
+fn structure_supports(
+    raw: &RawSystem,
+    body: &RingBody,
+    scale: f64,
+    rigid_modes: Option<&[ring::RingMode]>,
+    angles: &[f64],
+    lumped: &mut LumpedParams,
+) {
     let Some(k) = body.modal_support.as_ref().or(body.support.as_ref()) else {
         return;
     };
+    let mut radial = scale * k.radial_n_per_m;
+    let mut torsional = scale * k.torsional_on_radius(lumped.ring.radius);
+    if let Some(modes) = rigid_modes {
+        let c = ring::pattern_compliance(modes, angles, lumped.alpha_r);
+        radial = 1.0 / (1.0 / radial + c.translation_m_per_n);
+        torsional = 1.0 / (1.0 / torsional + c.rotation_m_per_n);
+    }
     let s = raw.supports.as_ref();
     if s.and_then(|s| s.ring_bearing_n_per_m).is_none() {
-        lumped.k_ring = scale * k.radial_n_per_m;
+        lumped.k_ring = radial;
     }
     if s.and_then(|s| s.ring_torsional_n_per_m).is_none() {
-        lumped.ku_ring = scale * k.torsional_on_radius(lumped.ring.radius);
+        lumped.ku_ring = torsional;
     }
+}
+
+/// The structure's modes as the modal ring would couple them (`stiffness_scale` applied), for
+/// a rigid ring whose modes come from its structure (`ring.source = "structure"`,
+/// `ring.model = "rigid"`); `None` otherwise.
+fn rigid_structure_modes(
+    ring: &RingSettings,
+    input: &RingInput,
+    read: &dyn Fn(&str) -> Result<String, String>,
+) -> Result<Option<Vec<ring::RingMode>>, SpecError> {
+    use crate::model::raw::{RingModelKind, RingSource};
+    if ring.source != RingSource::Structure || ring.model != RingModelKind::Rigid {
+        return Ok(None);
+    }
+    if input.body.structure.is_none() {
+        return Ok(None);
+    }
+    Ok(ring::load_modes(input, read)?.map(|m| m.modes))
 }
 
 /// The tooth geometry (if any) and the planets, in the order their rules are reported, with

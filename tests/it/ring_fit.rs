@@ -142,28 +142,29 @@ const METRICS: [&str; 5] = [
 
 /// The rigid limit of the ring structure (docs/RING.md §7.3, §7.6): `ring.stiffness_scale`
 /// stands for the structure's E (modal stiffnesses and the default static supports alike).
-/// The rigid ring rests on the structure's static stiffness; the modal ring's body rests on
-/// that stiffness less the quasi-static compliance of the coupled m = 1 modes (and of the m = 0
-/// torsion modes: the next test), so its m = 1
+/// The modal ring's body rests on the static stiffness less the quasi-static compliance of the
+/// coupled m = 1 modes (and of the m = 0 torsion modes:
+/// `fitted_ring_twist_at_the_meshes_is_split_between_support_and_torsion_modes`), so its m = 1
 /// compliance at the mesh circle (support plus modes, here summed from the coupled `RingMode`s,
-/// not from the FE) is the static one to round-off (bound 1e-9). With the structure 10⁴×
-/// stiffer the coupled run's metrics equal the rigid ring's within 0.5 % (measured: −0.35 % on
-/// the ring's RMS acceleration, the largest); 100× stiffer is not yet rigid (measured −26.5 %:
-/// the elastic shapes m ≠ 1 that no support spring holds still soften the ring meshes) and
-/// lies further away. With no ring mode coupled (`ring.max_frequency_hz` below every mode) the
-/// coupled run is the rigid run (measured within 7e-5: the modal path's start and step differ
-/// in the last digits; bound 1e-3). Both runs of a pair use the same time step.
+/// not from the FE) is the static one to round-off (bound 1e-9). The rigid ring rests on the
+/// structure as the N meshes see it (the next test). With the structure 10³× stiffer
+/// the coupled run's metrics equal the rigid ring's within 0.5 % (measured at most 0.14 %, the
+/// ring's dynamic factor); on the m = 1 and m = 0 static supports alone (the rigid ring
+/// blind to the m = 3 and m = 6 shapes the three meshes load in phase) the ring's RMS
+/// acceleration is more than 1 % away (measured −3.4 %). With no ring mode coupled
+/// (`ring.max_frequency_hz` below every mode) the coupled run is the rigid run (measured
+/// within 7e-5: the modal path's start and step differ in the last digits; bound 1e-3). Both
+/// runs of a pair use the same time step.
 #[test]
-fn stiff_structure_ring_is_the_rigid_ring_on_its_static_supports() {
+fn stiff_structure_ring_is_the_rigid_ring_on_its_supports_at_the_meshes() {
     let step = ("solver.steps_per_mesh_cycle", "1200");
     let run = |s: &System| simulate(s, &OutputOptions::default(), &Caches::new()).unwrap();
     let modal = ("ring.model", "\"modal\"");
-    let stiff = ("ring.stiffness_scale", "1e4");
+    let stiff = ("ring.stiffness_scale", "1e3");
     let rigid = fitted(&[step, stiff]);
     let k = rigid.ring_body().support.unwrap();
-    assert!(rel(rigid.lumped().k_ring, 1e4 * k.radial_n_per_m) < 1e-12);
     let flex = fitted(&[modal, step, stiff]);
-    let static_c = 1.0 / (1e4 * k.radial_n_per_m);
+    let static_c = 1.0 / (1e3 * k.radial_n_per_m);
     let modes_c: f64 = flex
         .ring_model()
         .as_ref()
@@ -185,22 +186,96 @@ fn stiff_structure_ring_is_the_rigid_ring_on_its_static_supports() {
         let (x, y) = (a.f64(m), b.f64(m));
         assert!(
             rel(y, x) < 5e-3,
-            "{m}: rigid {x} vs 1e4× stiff structure {y}"
+            "{m}: rigid {x} vs 1e3× stiff structure {y}"
         );
     }
-    let scale = ("ring.stiffness_scale", "100");
-    let a100 = run(&fitted(&[step, scale]));
-    let b100 = run(&fitted(&[modal, step, scale]));
-    let m = "rms_rel_acc_ring_mean_m_s2";
-    assert!(rel(b100.f64(m), a100.f64(m)) > rel(b.f64(m), a.f64(m)));
-    let none = run(&fitted(&[
-        modal,
-        ("ring.max_frequency_hz", "1.0"),
+    let r_b = rigid.lumped().ring.radius;
+    let kr = format!("{:e}", 1e3 * k.radial_n_per_m);
+    let ku = format!("{:e}", 1e3 * k.torsional_on_radius(r_b));
+    let blind = run(&fitted(&[
         step,
-        scale,
+        stiff,
+        ("supports.ring_bearing_n_per_m", &kr),
+        ("supports.ring_torsional_n_per_m", &ku),
     ]));
+    let m = "rms_rel_acc_ring_mean_m_s2";
+    assert!(rel(b.f64(m), blind.f64(m)) > 1e-2, "{m}");
+    let scale = ("ring.stiffness_scale", "100");
+    let top = ("ring.max_frequency_hz", "1.0");
+    let a100 = run(&fitted(&[top, step, scale]));
+    let none = run(&fitted(&[modal, top, step, scale]));
     for m in METRICS {
         assert!(rel(none.f64(m), a100.f64(m)) < 1e-3, "{m}");
+    }
+}
+
+/// The rigid ring on a structure whose modes come from it (docs/RING.md §7.3, "What N meshes
+/// see"): its supports are the modal ring's body supports with the coupled modes' quasi-static
+/// compliance at the N meshes added in the rigid ring's patterns. With N equally spaced
+/// planets that is the closed form of the harmonics the meshes alias onto the rigid ring:
+/// m ≡ 0 (mod N) onto the rotation u, m ≡ ±1 (mod N) onto the translations, each twin pair
+/// ((sin α_r R)² + (cos α_r T)²)/(M ω²) and an m = 0 mode (−sin α_r R + cos α_r T)²/(M ω²)
+/// (bound 1e-9 against the general pattern sums the code takes: round-off of sums over 33
+/// modes). With N = 3 the rigid ring's three patterns span every load the three meshes can
+/// share out, so the static equilibrium of the two models agrees in every DOF but the ring's
+/// own (measured 7.8e-15 of the largest displacement; bound 1e-9: two static solves of
+/// round-off size apart).
+#[test]
+fn rigid_ring_on_a_structure_is_its_modal_ring_taken_quasi_statically_at_the_meshes() {
+    let modal = ("ring.model", "\"modal\"");
+    for n in ["3", "4", "5"] {
+        let count = ("planets.count", n);
+        let equal = ("planets.enforce_assembly", "false");
+        let rigid = fitted(&[count, equal]);
+        let flex = fitted(&[count, equal, modal]);
+        let n: u32 = n.parse().unwrap();
+        let (sa, ca) = flex.lumped().alpha_r.sin_cos();
+        let (mut rot, mut tr) = (0.0, 0.0);
+        for md in &flex.ring_model().as_ref().unwrap().modes {
+            let k = md.modal_stiffness();
+            let (r, t) = (md.radial, md.tangential);
+            if md.order == 0 {
+                rot += (-sa * r + ca * t).powi(2) / k;
+            } else if md.order % n == 0 {
+                rot += 0.5 * ((sa * r).powi(2) + (ca * t).powi(2)) / k;
+            } else if md.order % n == 1 || md.order % n == n - 1 {
+                tr += 0.5 * ((sa * r).powi(2) + (ca * t).powi(2)) / k;
+            }
+        }
+        let (lr, lf) = (rigid.lumped(), flex.lumped());
+        assert!(
+            rel(1.0 / lr.ku_ring, 1.0 / lf.ku_ring + rot) < 1e-9,
+            "N = {n} u"
+        );
+        assert!(
+            rel(1.0 / lr.k_ring, 1.0 / lf.k_ring + tr) < 1e-9,
+            "N = {n} x, y"
+        );
+        eprintln!(
+            "N = {n}: rigid supports {:.4e} N/m radial, {:.4e} N/m on u; modal body {:.4e}, {:.4e}",
+            lr.k_ring, lr.ku_ring, lf.k_ring, lf.ku_ring
+        );
+        if n == 3 {
+            let qr = equations(&rigid).static_equilibrium().unwrap();
+            let qf = equations(&flex).static_equilibrium().unwrap();
+            let lumped = Dofs { planets: 3 }.len();
+            let big = qr.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let dofs = (0..lumped).filter(|i| !(Dofs::RING..Dofs::RING + 3).contains(i));
+            let worst = dofs.map(|i| (qr[i] - qf[i]).abs()).fold(0.0, f64::max) / big;
+            eprintln!("N = 3 static equilibrium: largest difference {worst:.2e} of the largest");
+            assert!(worst < 1e-9, "{worst}");
+            // The rigid ring on the modal body's supports alone misses the modes' share.
+            let blind = fitted(&[
+                ("supports.ring_bearing_n_per_m", &format!("{:e}", lf.k_ring)),
+                (
+                    "supports.ring_torsional_n_per_m",
+                    &format!("{:e}", lf.ku_ring),
+                ),
+            ]);
+            let qb = equations(&blind).static_equilibrium().unwrap();
+            let u = Dofs::SUN + 2;
+            assert!(rel(qb[u], qf[u]) > 1e-2, "sun twist {} vs {}", qb[u], qf[u]);
+        }
     }
 }
 
@@ -215,7 +290,8 @@ fn equations(s: &System) -> Dynamics {
 /// The m = 0 torsional split (docs/RING.md §7.3). The modal ring's body rests on the static
 /// torsional stiffness less the coupled torsion modes' compliance, taken from the FE with the
 /// static solution's surface averages: support plus modes is the static compliance to 1e-9.
-/// Under the rated torque the torsion modes carry their share of the static twist the ring
+/// Against the rigid ring on that static torsional support (the m = 0 solution alone), under
+/// the rated torque the torsion modes carry their share of the static twist the ring
 /// meshes see (the body's u_r plus Σ G_k q_k at the static equilibrium; the code that coupled
 /// no m = 0 twist had them carry none). A torsion mode enters the meshes with the tangential
 /// amplitude a rigid tooth on the twisting body carries to its pitch point, V̄ R_pitch / R, so
@@ -256,7 +332,10 @@ fn fitted_ring_twist_at_the_meshes_is_split_between_support_and_torsion_modes() 
     let share = c / c_static;
     let r_b = flex.lumped().ring.radius;
     assert!(rel(flex.lumped().ku_ring, held.torsional_on_radius(r_b)) < 1e-12);
-    let rigid = fitted(&[]);
+    // The rigid ring on the m = 0 static solution alone (its default adds the m = 3 and 6
+    // shapes the three meshes load in phase: the test above).
+    let ku_static = format!("{:e}", k.torsional_on_radius(r_b));
+    let rigid = fitted(&[("supports.ring_torsional_n_per_m", &ku_static)]);
     let ku_rigid = rigid.lumped().ku_ring;
     assert!(rel(ku_rigid, k.torsional_on_radius(r_b)) < 1e-12);
     let u = Dofs::RING + 2;

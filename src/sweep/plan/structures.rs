@@ -106,7 +106,7 @@ mod tests {
     /// costs 4 modal analyses, one per structure: none twice, whatever the speed. The plan's
     /// validation of its base system is one more analysis, of the base structure (not among
     /// the 4 thicknesses here); a second pass over the runs and a clone of the plan analyse
-    /// nothing.
+    /// nothing. A rigid ring on the structures costs the same analyses.
     #[test]
     fn four_ring_designs_cost_four_modal_analyses() {
         let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/sweeps"));
@@ -142,9 +142,21 @@ mod tests {
             clone.resolve(g).system.unwrap();
         }
         assert_eq!(plan.ring_cache().analyses(), 1 + 4);
-        // A rigid-ring sweep couples no ring modes: nothing to analyse.
+        // A rigid ring on the same structures takes their modes' compliance at the meshes
+        // into its supports: the same 4 analyses, none per run.
         let rigid = text.replace("\"ring.model\" = \"modal\"", "\"ring.model\" = \"rigid\"");
         let p = Plan::from_text("t.toml", &rigid, dir, false, &read_fs).unwrap();
+        assert_eq!(p.ring_structures().distinct, 4);
+        for g in 0..p.total() {
+            assert!(p.resolve(g).system.unwrap().ring_model().is_none());
+        }
+        assert_eq!(p.ring_cache().analyses(), 1 + 4);
+        // Modes from a table: the structure gives the static supports only, no analysis.
+        let table = rigid.replace(
+            "[axes]",
+            "\"ring.source\" = \"table\"\n\"ring.modes_file\" = \"paper-l-ring-modes.csv\"\n[axes]",
+        );
+        let p = Plan::from_text("t.toml", &table, dir, false, &read_fs).unwrap();
         assert_eq!(p.ring_structures().distinct, 0);
     }
 }
