@@ -162,6 +162,81 @@ pub struct RingModel {
     pub source: String,
 }
 
+impl RingModel {
+    /// This ring made axisymmetric, for an analysis whose equations must repeat every mesh
+    /// cycle (the harmonic balance, `solve::balance`): every mode of order m ≥ 1 paired with
+    /// the nearest-frequency mode of its order and the other orientation, the pair given their
+    /// mean frequency, damping ratio, modal mass and shape amplitudes, and a mode left without
+    /// such a partner given a twin of its own (the other orientation, label `…-twin`). An
+    /// axisymmetric body has its m ≥ 1 modes in exact twins; a set whose twins are split (the
+    /// paper's Table 2: 0.02–0.2 %, an FE model's round-off or a slightly non-axisymmetric
+    /// ring) or cut off (Table 2's coupling type 2, whose twin lies beyond its 20 modes) is that
+    /// body within the split. `None` when the modes already are in exact twins.
+    pub fn with_exact_twins(&self) -> Option<RingModel> {
+        let mut modes = self.modes.clone();
+        let mut used = vec![false; modes.len()];
+        let mut twins = Vec::new();
+        let mut changed = false;
+        for i in 0..modes.len() {
+            if used[i] || modes[i].order == 0 {
+                continue;
+            }
+            used[i] = true;
+            let (order, orient, f) = (modes[i].order, modes[i].orientation, modes[i].frequency_hz);
+            let partner = (0..modes.len())
+                .filter(|&j| !used[j] && modes[j].order == order && modes[j].orientation != orient)
+                .min_by(|&a, &b| {
+                    let d = |k: usize| (modes[k].frequency_hz - f).abs();
+                    d(a).total_cmp(&d(b))
+                });
+            let Some(j) = partner else {
+                let mut t = modes[i].clone();
+                t.orientation = match orient {
+                    Orientation::Cos => Orientation::Sin,
+                    Orientation::Sin => Orientation::Cos,
+                };
+                t.label = format!("{}-twin", t.label);
+                twins.push(t);
+                changed = true;
+                continue;
+            };
+            used[j] = true;
+            let (a, b) = (&modes[i], &modes[j]);
+            let mean = |x: f64, y: f64| 0.5 * (x + y);
+            let pair = (
+                mean(a.frequency_hz, b.frequency_hz),
+                mean(a.damping_ratio, b.damping_ratio),
+                mean(a.modal_mass, b.modal_mass),
+                mean(a.radial, b.radial),
+                mean(a.tangential, b.tangential),
+            );
+            for k in [i, j] {
+                let m = &mut modes[k];
+                changed |= (
+                    m.frequency_hz,
+                    m.damping_ratio,
+                    m.modal_mass,
+                    m.radial,
+                    m.tangential,
+                ) != pair;
+                (
+                    m.frequency_hz,
+                    m.damping_ratio,
+                    m.modal_mass,
+                    m.radial,
+                    m.tangential,
+                ) = pair;
+            }
+        }
+        modes.extend(twins);
+        changed.then(|| RingModel {
+            modes,
+            mesh_radius: self.mesh_radius,
+            source: format!("{}, made axisymmetric (exact twins)", self.source),
+        })
+    }
+}
+
 /// One column of the ring-modes format.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Column {

@@ -615,7 +615,9 @@ fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
          ring meshes (parabolic vertex through the highest sample) must lie within 1 % of the \
          predicted speed, or 2 steps if wider. Second table: every simulated peak of those \
          curves that reaches 20 % of the curve's maximum over the scanned speeds must lie as \
-         close to a map row whose response is ≥ 1 % of the largest. Contact loss: the largest \
+         close to a prediction of a map row whose response is ≥ 1 % of the largest: a checked \
+         row's speed checked (below) or its balance peak, another row's predicted speed (the \
+         kind in brackets). Contact loss: the largest \
          share of the steady window in which a sun or ring mesh is out of contact, over the runs \
          of the prediction's window (`contact_loss_sun`, `contact_loss_ring`); where it is not \
          zero the run is in the nonlinear regime, whose peaks bend away from the linear map's \
@@ -638,10 +640,13 @@ fn verification_intro(t: &mut Table, runs: &[verify::Verification]) {
          The speed checked against the simulation is the balance's peak where the balance's \
          orbits lose contact in the window (the map's or linear peak's speed with no balance \
          peak there), else the linear peak for a merged row whose predicted opening is below 1 (the \
-         linear response is then the one to trust), else the map's. It needs equations that \
-         repeat every mesh cycle: the rigid ring's, or a flexible ring's in the carrier frame \
-         when its modes come in exact twins; the shipped Table-2 set (twins split by \
-         0.02–0.2 %, the m = 2 coupling mode without a twin) has none (–). Runs: \
+         linear response is then the one to trust), else the map's. The balance needs \
+         equations that repeat every mesh cycle: the rigid ring's, or a flexible ring's in the \
+         carrier frame when its modes come in exact twins; the shipped Table-2 set (twins split \
+         by 0.02–0.2 %, the m = 2 coupling mode without a twin) is balanced made axisymmetric \
+         (each twin pair at its mean frequency, the coupling mode given a twin: \
+         `model::ring::RingModel::with_exact_twins`), the simulation keeping the set as it is. \
+         Runs: \
          {runs} in all.\n\n",
         span = 100.0 * VERIFY_SPAN,
         step = 100.0 * VERIFY_STEP,
@@ -763,7 +768,10 @@ fn peak_rows(t: &mut Table, runs: &[verify::Verification]) {
                     k.peak.curve.to_string(),
                     format!("{:.2}", k.peak.sun_speed_rpm),
                     format!("{:.1} %", 100.0 * k.peak.share),
-                    k.nearest_rpm.map_or("none".into(), |x| format!("{x:.2}")),
+                    k.nearest_rpm.map_or("none".into(), |x| {
+                        let at = k.nearest_at.map_or("", |a| a.as_str());
+                        format!("{x:.2} ({at})")
+                    }),
                     k.nearest_share
                         .map_or("–".into(), |x| format!("{:.1} %", 100.0 * x)),
                     "simulation".into(),

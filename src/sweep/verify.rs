@@ -214,8 +214,9 @@ impl CheckedAt {
 pub struct PeakCheck {
     /// The peak.
     pub peak: SimPeak,
-    /// Speed of the nearest map row with response ≥ [`MATCH_SHARE`] (rpm; a significant
-    /// row's [`PredictionCheck::checked_rpm`]).
+    /// Speed of the nearest prediction of a map row with response ≥ [`MATCH_SHARE`] (rpm; a
+    /// significant row's [`PredictionCheck::checked_rpm`] or its balance peak, another row's
+    /// predicted speed).
     pub nearest_rpm: Option<f64>,
     /// Mode number of that row.
     pub nearest_mode: Option<usize>,
@@ -223,6 +224,10 @@ pub struct PeakCheck {
     pub nearest_harmonic: Option<u32>,
     /// Its response share.
     pub nearest_share: Option<f64>,
+    /// Which of that row's predictions `nearest_rpm` is: its checked speed
+    /// ([`PredictionCheck::checked_at`], the map's speed for a row not checked) or the
+    /// balance's peak of its window ([`PredictionCheck::balance_peak`]).
+    pub nearest_at: Option<CheckedAt>,
     /// Whether it lies within the tolerance.
     pub matched: bool,
 }
@@ -375,24 +380,37 @@ fn rows_in_range(map: &ForcedMap, s: &Settings) -> Vec<ForcedRow> {
         .collect()
 }
 
-/// The rows a simulated peak may be matched by (response ≥ [`MATCH_SHARE`]): each with its
-/// share and the speed it is matched at (a checked prediction's [`PredictionCheck::checked_rpm`],
-/// else its predicted speed).
+/// A prediction a simulated peak may be matched by: a map row, its response share, the speed
+/// (rpm) and which of the row's predictions that speed is.
+type Candidate<'a> = (&'a ForcedRow, f64, f64, CheckedAt);
+
+/// The predictions a simulated peak may be matched by, of the rows with response ≥
+/// [`MATCH_SHARE`]: a checked row's [`PredictionCheck::checked_rpm`] and, where the balance
+/// has one in its window and it is not that speed, its [`PredictionCheck::balance_peak`] (the
+/// balance's periodic orbit carries the mesh stiffness cycle, which the linear map's mean
+/// stiffness leaves out: a parametric peak is the balance's alone); another row's predicted
+/// speed.
 fn candidates<'a>(
     in_range: &'a [ForcedRow],
     predictions: &[PredictionCheck],
-) -> Vec<(&'a ForcedRow, f64, f64)> {
-    in_range
-        .iter()
-        .filter(|r| r.response_share >= MATCH_SHARE)
-        .map(|r| {
-            let own = predictions
-                .iter()
-                .find(|c| c.prediction.mode == r.mode && c.prediction.harmonic == r.harmonic)
-                .map_or(predicted_rpm(r), |c| c.checked_rpm);
-            (r, r.response_share, own)
-        })
-        .collect()
+) -> Vec<Candidate<'a>> {
+    let mut out = Vec::new();
+    for r in in_range.iter().filter(|r| r.response_share >= MATCH_SHARE) {
+        let check = predictions
+            .iter()
+            .find(|c| c.prediction.mode == r.mode && c.prediction.harmonic == r.harmonic);
+        let Some(c) = check else {
+            out.push((r, r.response_share, predicted_rpm(r), CheckedAt::Map));
+            continue;
+        };
+        out.push((r, r.response_share, c.checked_rpm, c.checked_at));
+        if let Some(b) = c.balance_peak.as_ref()
+            && c.checked_at != CheckedAt::Balance
+        {
+            out.push((r, r.response_share, b.sun_speed_rpm, CheckedAt::Balance));
+        }
+    }
+    out
 }
 
 /// What the scan gives per speed, for checking the predictions.
@@ -717,6 +735,7 @@ fn balance_scan(
                             .resolve(i as u64)
                             .system
                             .ok()
+                            .map(axisymmetric)
                             .and_then(|sys| crate::solve::run::equations(&sys, &caches).ok())
                         else {
                             guess = None;
@@ -749,6 +768,17 @@ fn balance_scan(
     })
 }
 
+/// `sys` with its ring modes in exact twins where they are not
+/// ([`crate::model::ring::RingModel::with_exact_twins`]): the balance needs equations that
+/// repeat every mesh cycle, which a flexible ring has in the carrier frame only when it is
+/// axisymmetric.
+fn axisymmetric(sys: System) -> System {
+    match sys.ring_model().as_ref().and_then(|m| m.with_exact_twins()) {
+        Some(m) => sys.with_ring_modes(m),
+        None => sys,
+    }
+}
+
 /// Mean RMS relative acceleration of the sun and of the ring meshes (m/s²) and the larger
 /// contact-loss share of an orbit.
 fn orbit_values(o: &balance::Orbit, d: &crate::solve::dynamics::Dynamics) -> (f64, f64, f64) {
@@ -769,7 +799,7 @@ fn orbit_values(o: &balance::Orbit, d: &crate::solve::dynamics::Dynamics) -> (f6
     )
 }
 
-fn peak_check(p: SimPeak, candidates: &[(&ForcedRow, f64, f64)], allowed: f64) -> PeakCheck {
+fn peak_check(p: SimPeak, candidates: &[Candidate], allowed: f64) -> PeakCheck {
     let n = p.sun_speed_rpm;
     let best = candidates
         .iter()
@@ -780,6 +810,7 @@ fn peak_check(p: SimPeak, candidates: &[(&ForcedRow, f64, f64)], allowed: f64) -
         nearest_mode: best.map(|c| c.0.mode),
         nearest_harmonic: best.map(|c| c.0.harmonic),
         nearest_share: best.map(|c| c.1),
+        nearest_at: best.map(|c| c.3),
         peak: p,
     }
 }
@@ -873,7 +904,8 @@ impl Verification {
         )?;
         for k in &self.peaks {
             let near = k.nearest_rpm.map_or("none".into(), |v| {
-                format!("{v:.2} rpm (mode {})", k.nearest_mode.unwrap_or(0))
+                let at = k.nearest_at.map_or("", |a| a.as_str());
+                format!("{v:.2} rpm (mode {}, {at})", k.nearest_mode.unwrap_or(0))
             });
             writeln!(
                 f,

@@ -521,10 +521,40 @@ fn verify_checks_a_merged_row_at_the_linear_peak() {
     assert_eq!(row["checked_at"], "linear-peak", "{row}");
     assert_eq!(row["checked_rpm"].as_f64().unwrap(), lin, "{row}");
     assert_eq!(row["found"], true, "{row}");
-    // The l = 1 row of the same window is a peak of its own and keeps the map's speed.
+    // The l = 1 row of the same window is a peak of its own; the balance of the set made
+    // axisymmetric loses contact there (7.4 % of the cycle), so its peak is the one checked.
     let (own, _, _) = harmonic_row(&v, 1);
     assert_eq!(own["prediction"]["distinct"], true, "{own}");
-    assert_eq!(own["checked_at"], "map", "{own}");
+    assert!(own["balance_contact_loss"].as_f64().unwrap() > 0.0, "{own}");
+    assert_eq!(own["checked_at"], "balance", "{own}");
+}
+
+/// `--verify` on the flexible (Table-2) ring, N = 3, 3400–3700 rpm: the simulation's
+/// ring-mesh RMS acceleration peaks at 3518.5 rpm, where the map's linear response has no peak
+/// (the l = 1 row of mode 30, 3543.8 rpm, merges into the linear rim peak at 3582.3 rpm, 1.8 %
+/// away). The harmonic balance of the set made axisymmetric (twins at their mean frequency,
+/// `RingModel::with_exact_twins`) carries the mesh stiffness cycle and puts mode 30's peak
+/// there (measured 3518.40 against 3518.46 rpm, no contact loss): the peak is matched by that
+/// balance peak. Bounds: the balance peak within 0.3 % of the simulated one (parabolic
+/// vertices through 0.5 % steps), the row's speed checked more than 1 % away (so the test
+/// fails if balance peaks are not candidates).
+#[test]
+fn verify_matches_a_parametric_peak_at_the_balance_peak() {
+    let v = verify_json("modal", "3400", "3700", &["--span", "3%", "--step", "0.5%"]);
+    let peaks = v["peaks"].as_array().unwrap();
+    let peak = peaks
+        .iter()
+        .find(|k| k["peak"]["curve"] == "acc-ring")
+        .unwrap_or_else(|| panic!("no ring-mesh peak: {peaks:?}"));
+    let sim = peak["peak"]["sun_speed_rpm"].as_f64().unwrap();
+    let near = peak["nearest_rpm"].as_f64().unwrap();
+    assert_eq!(peak["nearest_at"], "balance", "{peak}");
+    assert_eq!(peak["matched"], true, "{peak}");
+    assert!((near - sim).abs() <= 0.003 * sim, "{peak}");
+    let (row, _, _) = harmonic_row(&v, 1);
+    assert_eq!(row["balance_contact_loss"].as_f64().unwrap(), 0.0, "{row}");
+    let checked = row["checked_rpm"].as_f64().unwrap();
+    assert!((checked - sim).abs() > 0.01 * sim, "{row}");
 }
 
 /// `--set` on a system command: 4 equally spaced planets cannot be assembled on the paper set,

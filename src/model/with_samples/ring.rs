@@ -382,3 +382,57 @@ fn imported_twins_turned_by_any_angle_become_cos_and_sin_shapes() {
     assert!((t2.tangential - 1.0).abs() < 1e-12, "{t2:?}");
     assert_eq!(levered[..2], modes[..2]);
 }
+
+/// The shipped Table-2 set made axisymmetric (`RingModel::with_exact_twins`): its 8 twin
+/// pairs at their mean frequency (3ND 645.37 and 645.62 Hz → 645.495 Hz), its lone coupling
+/// mode (C2, m = 2) given a sin twin, the m = 0 modes as they are; every m ≥ 1 mode then has
+/// a partner of the other orientation with equal data, and a set already in exact twins is
+/// returned as `None`.
+#[test]
+fn table_two_made_axisymmetric_has_exact_twins() {
+    let text = include_str!("../../../sweeps/systems/paper-l-ring-modes.csv");
+    let modes = parse_ring_modes("t.csv", text, 0.02).unwrap();
+    let set = RingModel {
+        modes,
+        mesh_radius: 0.3,
+        source: "table".into(),
+    };
+    let twin = set.with_exact_twins().expect("Table 2's twins are split");
+    assert_eq!(twin.modes.len(), set.modes.len() + 1);
+    let f = |label: &str| {
+        twin.modes
+            .iter()
+            .find(|m| m.label == label)
+            .unwrap()
+            .frequency_hz
+    };
+    assert_eq!(f("3ND-a"), 0.5 * (645.37 + 645.62));
+    assert_eq!(f("3ND-b"), f("3ND-a"));
+    assert_eq!(f("C2-twin"), 2567.8);
+    assert_eq!(f("NC-up"), 2069.0);
+    for m in twin.modes.iter().filter(|m| m.order > 0) {
+        let partners = twin
+            .modes
+            .iter()
+            .filter(|t| {
+                t.order == m.order
+                    && t.orientation != m.orientation
+                    && (
+                        t.frequency_hz,
+                        t.modal_mass,
+                        t.radial,
+                        t.tangential,
+                        t.damping_ratio,
+                    ) == (
+                        m.frequency_hz,
+                        m.modal_mass,
+                        m.radial,
+                        m.tangential,
+                        m.damping_ratio,
+                    )
+            })
+            .count();
+        assert_eq!(partners, 1, "{}", m.label);
+    }
+    assert!(twin.with_exact_twins().is_none());
+}
