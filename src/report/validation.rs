@@ -373,13 +373,7 @@ fn lin_parker(t: &mut Table) -> Result<(), ValidationError> {
                 continue;
             }
             for &want in list {
-                let got = res
-                    .groups
-                    .iter()
-                    .filter(|g| g.class == class && g.multiplicity as u64 == mult)
-                    .map(|g| g.frequency_hz)
-                    .min_by(|a, b| (a - want).abs().total_cmp(&(b - want).abs()))
-                    .unwrap_or(f64::NAN);
+                let got = nearest_group(&res, class, mult, want);
                 let ok = if want == 0.0 {
                     got.abs() < 0.05
                 } else {
@@ -405,6 +399,17 @@ fn lin_parker(t: &mut Table) -> Result<(), ValidationError> {
     }
     t.text("\n");
     Ok(())
+}
+
+/// The frequency (Hz) of the group of `res` of class `class` and multiplicity `mult` nearest
+/// `want` (NaN if there is none).
+fn nearest_group(res: &modal::ModalResult, class: modal::ModeClass, mult: u64, want: f64) -> f64 {
+    res.groups
+        .iter()
+        .filter(|g| g.class == class && g.multiplicity as u64 == mult)
+        .map(|g| g.frequency_hz)
+        .min_by(|a, b| (a - want).abs().total_cmp(&(b - want).abs()))
+        .unwrap_or(f64::NAN)
 }
 
 fn iso(t: &mut Table) {
@@ -1033,18 +1038,7 @@ fn fig8(t: &mut Table) -> Result<(), ValidationError> {
     let f8 = &reference::published().paper.fig8;
     let (_, z_r) = paper_teeth();
     let n = f8.planets as u32;
-    let sys = paper(&[
-        ("planets.count", n.to_string()),
-        ("planets.phasing", s("in-phase")),
-        ("operating.sun_speed_rpm", format!("{:?}", f8.sun_speed_rpm)),
-        ("ring.model", s("modal")),
-    ]);
-    let solved = solve(&sys, &Caches::new()).map_err(|e| ValidationError::Run {
-        what: "Fig. 8".into(),
-        source: e.into(),
-    })?;
-    let kin = sys.kinematics().expect("paper set has kinematics");
-    let beat = checks::rim_beat(&solved, kin.f_mesh, kin.f_carrier, z_r);
+    let (lo, hi, period, bin) = fig8_beat(n, f8.sun_speed_rpm, z_r)?;
     // Moving mesh points: two travelling components at (z_r ± N) f_carrier beat with period
     // z_r/(2N) mesh cycles.
     let period_want = f64::from(z_r) / (2.0 * f64::from(n));
@@ -1068,14 +1062,6 @@ fn fig8(t: &mut Table) -> Result<(), ValidationError> {
         "source",
         "status",
     ]);
-    let (lo, hi, period, bin) = beat.map_or((f64::NAN, f64::NAN, f64::NAN, 0.0), |b| {
-        (
-            b.top_orders[0],
-            b.top_orders[1],
-            b.envelope_period_mesh_cycles,
-            b.bin_orders,
-        )
-    });
     let (lo_want, hi_want) = (f64::from(z_r - n), f64::from(z_r + n));
     t.check(
         &[
@@ -1109,6 +1095,33 @@ fn fig8(t: &mut Table) -> Result<(), ValidationError> {
     );
     t.text("\n");
     Ok(())
+}
+
+/// The rim beat of the paper set with `n` in-phase planets and the flexible ring at `rpm`
+/// ([`checks::rim_beat`]): the lower and upper of its two largest lines near f_mesh and the
+/// envelope period (carrier orders, mesh cycles) and the spectral bin (carrier orders); NaN
+/// lines and period without a beat.
+fn fig8_beat(n: u32, rpm: f64, z_r: u32) -> Result<(f64, f64, f64, f64), ValidationError> {
+    let sys = paper(&[
+        ("planets.count", n.to_string()),
+        ("planets.phasing", s("in-phase")),
+        ("operating.sun_speed_rpm", format!("{rpm:?}")),
+        ("ring.model", s("modal")),
+    ]);
+    let solved = solve(&sys, &Caches::new()).map_err(|e| ValidationError::Run {
+        what: "Fig. 8".into(),
+        source: e.into(),
+    })?;
+    let kin = sys.kinematics().expect("paper set has kinematics");
+    let beat = checks::rim_beat(&solved, kin.f_mesh, kin.f_carrier, z_r);
+    Ok(beat.map_or((f64::NAN, f64::NAN, f64::NAN, 0.0), |b| {
+        (
+            b.top_orders[0],
+            b.top_orders[1],
+            b.envelope_period_mesh_cycles,
+            b.bin_orders,
+        )
+    }))
 }
 
 fn static_limit(t: &mut Table) -> Result<(), ValidationError> {
