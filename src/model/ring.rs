@@ -555,8 +555,7 @@ pub struct RingBody {
     /// whenever a structure is given): the default supports of the rigid ring.
     pub support: Option<SupportStiffness>,
     /// The default supports of the modal ring's body when the structure's modes are coupled
-    /// (`ring.source = "structure"`; the rigid ring adds the modes' compliance in its mesh
-    /// patterns back, [`pattern_compliance`]):
+    /// (`ring.source = "structure"`, `ring.model = "modal"`):
     /// [`Self::support`] with the quasi-static radial compliance of the coupled m = 1 modes
     /// ([`ring_fe::statics::modal_radial_compliance`]) and the torsional compliance of the
     /// coupled m = 0 torsion modes ([`ring_fe::statics::modal_torsional_compliance`]) taken
@@ -636,11 +635,13 @@ impl RingBody {
             let fe = cache
                 .modes(&st.section, &elastic, &opts, &probes)
                 .map_err(err)?;
-            let top = settings.max_frequency_hz.unwrap_or(f64::INFINITY);
-            let coupled: Vec<&ring_fe::FeMode> =
-                fe.modes.iter().filter(|f| f.freq_hz <= top).collect();
-            let held = modal_support(map, st, &elastic, &surface, &support, &coupled)?;
-            self.modal_support = Some(held);
+            if settings.model == RingModelKind::Modal {
+                let top = settings.max_frequency_hz.unwrap_or(f64::INFINITY);
+                let coupled: Vec<&ring_fe::FeMode> =
+                    fe.modes.iter().filter(|f| f.freq_hz <= top).collect();
+                let held = modal_support(map, st, &elastic, &surface, &support, &coupled)?;
+                self.modal_support = Some(held);
+            }
             self.fe_modes = Some(fe);
         }
         Ok(self)

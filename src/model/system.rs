@@ -419,11 +419,12 @@ pub fn ring_analysis_key(
 /// the torsional support the static one less the coupled m = 0 torsion modes' compliance
 /// (`RingBody::modal_support`: 1/k_θ,modal = 1/k_θ − Σ V̄_k²/(ω_k² R²) in rad/(N·m), then
 /// k_θ,modal / r² on u = r θ), so each compliance is counted once. The rigid ring on a
-/// structure whose modes come from it (`rigid_modes`: `ring.source = "structure"`) rests on
-/// that modal body's supports with the modes' quasi-static compliance at the meshes at
-/// `angles` added in the rigid ring's patterns ([`ring::pattern_compliance`]): the modal ring
-/// with every mode taken quasi-statically, seen from the N meshes (docs/RING.md §7.3, "What
-/// N meshes see"). Keys set in `[supports]` are kept.
+/// structure whose modes come from it (`rigid_modes`: `ring.source = "structure"`) adds to
+/// the static supports what the N meshes at `angles` see of the other modes
+/// ([`ring::pattern_compliance`] in the rigid ring's patterns): on the rotation every mode but
+/// the m = 0 torsion modes (whose compliance k_θ holds), on the translations every mode but
+/// the m = 1 ones (whose compliance k_r holds) (docs/RING.md §7.3, "What N meshes see"). Keys
+/// set in `[supports]` are kept.
 fn structure_supports(
     raw: &RawSystem,
     body: &RingBody,
@@ -438,9 +439,17 @@ fn structure_supports(
     let mut radial = scale * k.radial_n_per_m;
     let mut torsional = scale * k.torsional_on_radius(lumped.ring.radius);
     if let Some(modes) = rigid_modes {
-        let c = ring::pattern_compliance(modes, angles, lumped.alpha_r);
-        radial = 1.0 / (1.0 / radial + c.translation_m_per_n);
-        torsional = 1.0 / (1.0 / torsional + c.rotation_m_per_n);
+        let pick = |keep: &dyn Fn(&ring::RingMode) -> bool| -> Vec<ring::RingMode> {
+            modes.iter().filter(|m| keep(m)).cloned().collect()
+        };
+        let torsion = |m: &ring::RingMode| m.order == 0 && m.radial == 0.0;
+        let rot = pick(&|m| !torsion(m));
+        let tr = pick(&|m| m.order != 1);
+        let alpha = lumped.alpha_r;
+        let c_rot = ring::pattern_compliance(&rot, angles, alpha).rotation_m_per_n;
+        let c_tr = ring::pattern_compliance(&tr, angles, alpha).translation_m_per_n;
+        radial = 1.0 / (1.0 / radial + c_tr);
+        torsional = 1.0 / (1.0 / torsional + c_rot);
     }
     let s = raw.supports.as_ref();
     if s.and_then(|s| s.ring_bearing_n_per_m).is_none() {

@@ -210,16 +210,21 @@ fn stiff_structure_ring_is_the_rigid_ring_on_its_supports_at_the_meshes() {
 }
 
 /// The rigid ring on a structure whose modes come from it (docs/RING.md §7.3, "What N meshes
-/// see"): its supports are the modal ring's body supports with the coupled modes' quasi-static
-/// compliance at the N meshes added in the rigid ring's patterns. With N equally spaced
-/// planets that is the closed form of the harmonics the meshes alias onto the rigid ring:
-/// m ≡ 0 (mod N) onto the rotation u, m ≡ ±1 (mod N) onto the translations, each twin pair
+/// see"): its supports are the static ones (m = 1 translation, m = 0 twist) with the other
+/// modes' quasi-static compliance at the N meshes added in the rigid ring's patterns. With N
+/// equally spaced planets that is the closed form of the harmonics the meshes alias onto the
+/// rigid ring: m ≡ 0 (mod N) onto the rotation u (the m = 0 torsion modes left out: k_θ holds
+/// them), m ≡ ±1 (mod N) onto the translations (m = 1 left out: k_r holds it), each twin pair
 /// ((sin α_r R)² + (cos α_r T)²)/(M ω²) and an m = 0 mode (−sin α_r R + cos α_r T)²/(M ω²)
 /// (bound 1e-9 against the general pattern sums the code takes: round-off of sums over 33
-/// modes). With N = 3 the rigid ring's three patterns span every load the three meshes can
-/// share out, so the static equilibrium of the two models agrees in every DOF but the ring's
-/// own (measured 7.8e-15 of the largest displacement; bound 1e-9: two static solves of
-/// round-off size apart).
+/// modes). On the rotation the rigid ring is then the modal ring taken quasi-statically, to
+/// the same bound (the torsion modes hold on u what the modal body gave up). With N = 3 under
+/// the rated torque the meshes share the load alike, which loads the rotation only, so the two
+/// models' static equilibria agree in every DOF but the ring's own (measured 3.7e-15 of the
+/// largest displacement; bound 1e-9: two static solves of round-off size apart), while the
+/// rigid ring on the static supports alone is more than 1 % away in the sun's twist. (A net
+/// force would see the translations differ: there the modal ring's m = 1 modes enter the
+/// meshes with (sin α_r R)² + (cos α_r T)² where its body gave up ((R − T)/2)², §7.3.)
 #[test]
 fn rigid_ring_on_a_structure_is_its_modal_ring_taken_quasi_statically_at_the_meshes() {
     let modal = ("ring.model", "\"modal\"");
@@ -230,30 +235,39 @@ fn rigid_ring_on_a_structure_is_its_modal_ring_taken_quasi_statically_at_the_mes
         let flex = fitted(&[count, equal, modal]);
         let n: u32 = n.parse().unwrap();
         let (sa, ca) = flex.lumped().alpha_r.sin_cos();
-        let (mut rot, mut tr) = (0.0, 0.0);
+        let (mut rot, mut torsion, mut tr) = (0.0, 0.0, 0.0);
         for md in &flex.ring_model().as_ref().unwrap().modes {
             let k = md.modal_stiffness();
             let (r, t) = (md.radial, md.tangential);
-            if md.order == 0 {
-                rot += (-sa * r + ca * t).powi(2) / k;
-            } else if md.order % n == 0 {
-                rot += 0.5 * ((sa * r).powi(2) + (ca * t).powi(2)) / k;
-            } else if md.order % n == 1 || md.order % n == n - 1 {
-                tr += 0.5 * ((sa * r).powi(2) + (ca * t).powi(2)) / k;
+            let pair = 0.5 * ((sa * r).powi(2) + (ca * t).powi(2)) / k;
+            match md.order {
+                0 if r == 0.0 => torsion += (ca * t).powi(2) / k,
+                0 => rot += (sa * r).powi(2) / k,
+                m if m % n == 0 => rot += pair,
+                1 => {}
+                m if m % n == 1 || m % n == n - 1 => tr += pair,
+                _ => {}
             }
         }
         let (lr, lf) = (rigid.lumped(), flex.lumped());
+        let k = rigid.ring_body().support.unwrap();
+        let ku_static = k.torsional_on_radius(lr.ring.radius);
         assert!(
-            rel(1.0 / lr.ku_ring, 1.0 / lf.ku_ring + rot) < 1e-9,
+            rel(1.0 / lr.ku_ring, 1.0 / ku_static + rot) < 1e-9,
             "N = {n} u"
         );
         assert!(
-            rel(1.0 / lr.k_ring, 1.0 / lf.k_ring + tr) < 1e-9,
+            rel(1.0 / lr.k_ring, 1.0 / k.radial_n_per_m + tr) < 1e-9,
             "N = {n} x, y"
         );
+        let quasi_static = 1.0 / lf.ku_ring + torsion + rot;
+        assert!(
+            rel(1.0 / lr.ku_ring, quasi_static) < 1e-9,
+            "N = {n} u, modal"
+        );
         eprintln!(
-            "N = {n}: rigid supports {:.4e} N/m radial, {:.4e} N/m on u; modal body {:.4e}, {:.4e}",
-            lr.k_ring, lr.ku_ring, lf.k_ring, lf.ku_ring
+            "N = {n}: rigid supports {:.4e} N/m radial, {:.4e} N/m on u; static {:.4e}, {:.4e}",
+            lr.k_ring, lr.ku_ring, k.radial_n_per_m, ku_static
         );
         if n == 3 {
             let qr = equations(&rigid).static_equilibrium().unwrap();
@@ -264,13 +278,12 @@ fn rigid_ring_on_a_structure_is_its_modal_ring_taken_quasi_statically_at_the_mes
             let worst = dofs.map(|i| (qr[i] - qf[i]).abs()).fold(0.0, f64::max) / big;
             eprintln!("N = 3 static equilibrium: largest difference {worst:.2e} of the largest");
             assert!(worst < 1e-9, "{worst}");
-            // The rigid ring on the modal body's supports alone misses the modes' share.
             let blind = fitted(&[
-                ("supports.ring_bearing_n_per_m", &format!("{:e}", lf.k_ring)),
                 (
-                    "supports.ring_torsional_n_per_m",
-                    &format!("{:e}", lf.ku_ring),
+                    "supports.ring_bearing_n_per_m",
+                    &format!("{:e}", k.radial_n_per_m),
                 ),
+                ("supports.ring_torsional_n_per_m", &format!("{ku_static:e}")),
             ]);
             let qb = equations(&blind).static_equilibrium().unwrap();
             let u = Dofs::SUN + 2;
