@@ -555,7 +555,8 @@ pub struct RingBody {
     /// whenever a structure is given): the default supports of the rigid ring.
     pub support: Option<SupportStiffness>,
     /// The default supports of the modal ring's body when the structure's modes are coupled
-    /// (`ring.source = "structure"`, `ring.model = "modal"`):
+    /// (`ring.source = "structure"`; for `ring.model = "rigid"` only where the split exists,
+    /// for the resonance map's coupled analysis, [`crate::model::system::System::with_ring_modes`]):
     /// [`Self::support`] with the quasi-static radial compliance of the coupled m = 1 modes
     /// ([`ring_fe::statics::modal_radial_compliance`]) and the torsional compliance of the
     /// coupled m = 0 torsion modes ([`ring_fe::statics::modal_torsional_compliance`]) taken
@@ -635,13 +636,16 @@ impl RingBody {
             let fe = cache
                 .modes(&st.section, &elastic, &opts, &probes)
                 .map_err(err)?;
-            if settings.model == RingModelKind::Modal {
-                let top = settings.max_frequency_hz.unwrap_or(f64::INFINITY);
-                let coupled: Vec<&ring_fe::FeMode> =
-                    fe.modes.iter().filter(|f| f.freq_hz <= top).collect();
-                let held = modal_support(map, st, &elastic, &surface, &support, &coupled)?;
-                self.modal_support = Some(held);
-            }
+            let top = settings.max_frequency_hz.unwrap_or(f64::INFINITY);
+            let coupled: Vec<&ring_fe::FeMode> =
+                fe.modes.iter().filter(|f| f.freq_hz <= top).collect();
+            let held = modal_support(map, st, &elastic, &surface, &support, &coupled);
+            // The rigid ring needs no split; its modes coupled in for the resonance map's
+            // coupled analysis use it where it exists.
+            self.modal_support = match settings.model {
+                RingModelKind::Modal => Some(held?),
+                RingModelKind::Rigid => held.ok(),
+            };
             self.fe_modes = Some(fe);
         }
         Ok(self)

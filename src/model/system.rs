@@ -66,8 +66,24 @@ pub struct System {
 
 impl System {
     /// This system with the ring modes `modes` coupled in (the resonance map's coupled analysis
-    /// of a ring model that `ring.model` may not select); everything else unchanged.
+    /// of a ring model that `ring.model` may not select). A rigid ring on a structure whose
+    /// modes come from it rests on the structure's compliance as its meshes see it, modes
+    /// included; coupled in, the modes would count it twice, so the ring's supports a user did
+    /// not set become the modal ring's body supports (`RingBody::modal_support`, where the
+    /// structure has that split). Everything else unchanged.
     pub fn with_ring_modes(mut self, modes: RingModel) -> Self {
+        if self.ring_model.is_none() && self.ring_body.modal_support.is_some() {
+            let scale = self.ring.stiffness_scale;
+            let angles = self.planets.angles.clone();
+            structure_supports(
+                &self.raw,
+                &self.ring_body,
+                scale,
+                None,
+                &angles,
+                &mut self.lumped,
+            );
+        }
         self.ring_model = Some(modes);
         self
     }
@@ -433,7 +449,12 @@ fn structure_supports(
     angles: &[f64],
     lumped: &mut LumpedParams,
 ) {
-    let Some(k) = body.modal_support.as_ref().or(body.support.as_ref()) else {
+    let held = if rigid_modes.is_some() {
+        body.support.as_ref()
+    } else {
+        body.modal_support.as_ref().or(body.support.as_ref())
+    };
+    let Some(k) = held else {
         return;
     };
     let mut radial = scale * k.radial_n_per_m;

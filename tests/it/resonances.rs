@@ -632,3 +632,42 @@ fn carrier_frame_report() {
     assert_eq!(v["campbell"].as_array().unwrap().len(), 101);
     assert!(!v["crossings"].as_array().unwrap().is_empty());
 }
+
+/// The `moving-load` map of a rigid ring on a structure couples the structure's modes for
+/// their coupled frequencies. The rigid ring's supports already hold those modes' compliance
+/// as its meshes see it (docs/RING.md §7.3), so the coupled analysis rests the ring body on
+/// the modal ring's supports instead (`System::with_ring_modes`): its ring-mode rows equal
+/// those of the same map with `ring.model = "modal"` (measured 0; bound 1e-12 relative). On the
+/// rigid ring's supports they were up to 14.8 % away.
+#[test]
+fn moving_load_map_of_a_rigid_structure_ring_couples_on_the_modal_supports() {
+    let p = system("paper-l-ring-fitted.toml");
+    let base = [
+        "resonances",
+        p.to_str().unwrap(),
+        "--convention",
+        "moving-load",
+        "--json",
+    ];
+    let rigid = run_json(&base);
+    let modal = run_json(&[&base[..], &["--set", "ring.model=\"modal\""]].concat());
+    let rows = |v: &serde_json::Value| -> Vec<f64> {
+        v["resonances"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|r| !r["mode"].as_str().unwrap().starts_with("sys"))
+            .map(|r| r["frequency_hz"].as_f64().unwrap())
+            .collect()
+    };
+    let (a, b) = (rows(&rigid), rows(&modal));
+    assert!(
+        a.len() > 10 && a.len() == b.len(),
+        "{} vs {}",
+        a.len(),
+        b.len()
+    );
+    for (x, y) in a.iter().zip(&b) {
+        assert!((x / y - 1.0).abs() < 1e-12, "{x} vs {y}");
+    }
+}
