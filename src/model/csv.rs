@@ -1,8 +1,8 @@
 //! The CSV conventions shared by the tabular inputs (`mesh_table.rs`, `ring.rs`): reading
 //! the records ([`records`], RFC 4180 through the `csv` crate: quoted fields, a UTF-8 byte
 //! order mark as spreadsheet programs write it, CRLF line ends), errors as [`SpecError`] with
-//! the column name as key, and the header check (known columns, no duplicates, required
-//! columns present). Until the header has matched, an error quotes nothing of the file (it
+//! the column name as key, the header check (known columns, no duplicates, required
+//! columns present) and a data row's fields by column ([`Row`]). Until the header has matched, an error quotes nothing of the file (it
 //! may be another file named by mistake).
 
 use crate::source::SpecError;
@@ -55,6 +55,56 @@ pub fn records(file: &str, text: &str) -> Result<Vec<Record>, SpecError> {
         out.push(Record { line, fields });
     }
     Ok(out)
+}
+
+/// One data record of a table, with where each of its columns (`names`, in the order the
+/// table's format lists them) sits: the field access both tabular inputs share, every error
+/// naming the file, the line and the column.
+#[derive(Debug, Clone, Copy)]
+pub struct Row<'a> {
+    /// File label.
+    pub file: &'a str,
+    /// 1-based line of the record.
+    pub line: usize,
+    /// The record's fields, trimmed.
+    pub fields: &'a [String],
+    /// Field position of each column ([`header_index`]; `None`: column absent).
+    pub index: &'a [Option<usize>],
+    /// Column names, in the order of `index`.
+    pub names: &'a [&'a str],
+}
+
+impl Row<'_> {
+    /// An error at this line naming column `c`.
+    pub fn err(&self, c: usize, rule: impl Into<String>) -> SpecError {
+        err(self.file, Some(self.line), self.names[c], rule)
+    }
+
+    /// The field of column `c` ("" when absent or past the record's end).
+    pub fn field(&self, c: usize) -> &str {
+        self.index[c]
+            .and_then(|pos| self.fields.get(pos))
+            .map_or("", String::as_str)
+    }
+
+    /// The non-empty field of column `c`.
+    pub fn text(&self, c: usize) -> Result<&str, SpecError> {
+        let v = self.field(c);
+        if v.is_empty() {
+            Err(self.err(c, "value is missing"))
+        } else {
+            Ok(v)
+        }
+    }
+
+    /// The finite number of column `c`.
+    pub fn number(&self, c: usize) -> Result<f64, SpecError> {
+        let v = self.text(c)?;
+        match v.parse::<f64>() {
+            Ok(x) if x.is_finite() => Ok(x),
+            _ => Err(self.err(c, format!("must be a finite number (got `{v}`)"))),
+        }
+    }
 }
 
 /// A [`SpecError`] at `line` of `file`, `key` = the column.

@@ -66,7 +66,7 @@ pub struct MeshTable {
     pub lte: Option<Vec<f64>>,
 }
 
-use crate::model::csv::err;
+use crate::model::csv::{Row, err};
 
 /// Parse a `mesh-table.v1` CSV text; `file` labels the messages.
 pub fn parse_mesh_table(file: &str, text: &str) -> Result<MeshTable, SpecError> {
@@ -83,6 +83,7 @@ pub fn parse_mesh_table(file: &str, text: &str) -> Result<MeshTable, SpecError> 
     let names = &header.fields;
     let cols: Vec<(&str, bool)> = COLUMNS.iter().map(|c| (c.name, c.required)).collect();
     let index = crate::model::csv::header_index(file, header_line, names, &cols)?;
+    let column_names: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
     let mut tau = Vec::new();
     let mut stiffness = Vec::new();
     let mut lte = index[2].map(|_| Vec::new());
@@ -95,10 +96,11 @@ pub fn parse_mesh_table(file: &str, text: &str) -> Result<MeshTable, SpecError> 
             line,
             fields: &fields,
             index: &index,
+            names: &column_names,
         };
-        let (t, k) = row.tau_and_stiffness(names.len(), tau.last().copied())?;
+        let (t, k) = tau_and_stiffness(&row, names.len(), tau.last().copied())?;
         if let Some(v) = lte.as_mut() {
-            v.push(row.value(2)? * 1e-6);
+            v.push(row.number(2)? * 1e-6);
         }
         tau.push(t);
         stiffness.push(k);
@@ -118,97 +120,41 @@ pub fn parse_mesh_table(file: &str, text: &str) -> Result<MeshTable, SpecError> 
     })
 }
 
-/// One data row of a mesh table, with what its messages name.
-struct Row<'a> {
-    /// File label for messages.
-    file: &'a str,
-    /// 1-based line of the row.
-    line: usize,
-    /// The row's fields.
-    fields: &'a [String],
-    /// Position of each of [`COLUMNS`] in the row (`None`: column absent).
-    index: &'a [Option<usize>],
-}
-
-impl Row<'_> {
-    /// The finite number in column `c` of [`COLUMNS`] (a present column), in its unit.
-    fn value(&self, c: usize) -> Result<f64, SpecError> {
-        let (file, line) = (self.file, self.line);
-        let name = COLUMNS[c].name;
-        let pos = self.index[c].expect("present column");
-        let v = self.fields.get(pos).map_or("", String::as_str);
-        if v.is_empty() {
-            return Err(err(file, Some(line), name, "value is missing"));
-        }
-        let x: f64 = v.parse().map_err(|_| {
-            err(
-                file,
-                Some(line),
-                name,
-                format!("must be a number (got `{v}`)"),
-            )
-        })?;
-        if !x.is_finite() {
-            return Err(err(
-                file,
-                Some(line),
-                name,
-                format!("must be a finite number (got `{v}`)"),
-            ));
-        }
-        Ok(x)
+/// The τ (mesh-cycle fraction, after `prev`, the previous row's) and stiffness (N/m) of
+/// the data row `row`, checked, with the row no wider than the header's `columns`.
+fn tau_and_stiffness(
+    row: &Row,
+    columns: usize,
+    prev: Option<f64>,
+) -> Result<(f64, f64), SpecError> {
+    if row.fields.len() > columns {
+        return Err(err(
+            row.file,
+            Some(row.line),
+            "",
+            format!(
+                "row has {} values but the header names {columns} columns",
+                row.fields.len()
+            ),
+        ));
     }
-
-    /// The row's τ (mesh-cycle fraction, after `prev`, the previous row's) and stiffness
-    /// (N/m), checked, with the row no wider than the header's `columns`.
-    fn tau_and_stiffness(
-        &self,
-        columns: usize,
-        prev: Option<f64>,
-    ) -> Result<(f64, f64), SpecError> {
-        let (file, line) = (self.file, self.line);
-        if self.fields.len() > columns {
-            return Err(err(
-                file,
-                Some(line),
-                "",
-                format!(
-                    "row has {} values but the header names {} columns",
-                    self.fields.len(),
-                    columns
-                ),
-            ));
-        }
-        let t = self.value(0)?;
-        if !(0.0..1.0).contains(&t) {
-            return Err(err(
-                file,
-                Some(line),
-                TAU,
-                format!("must lie in [0, 1) (got {t})"),
-            ));
-        }
-        if let Some(prev) = prev
-            && t <= prev
-        {
-            return Err(err(
-                file,
-                Some(line),
-                TAU,
-                format!("must be strictly increasing (got {t} after {prev})"),
-            ));
-        }
-        let k = self.value(1)?;
-        if k <= 0.0 {
-            return Err(err(
-                file,
-                Some(line),
-                STIFFNESS,
-                format!("must be positive (got {k})"),
-            ));
-        }
-        Ok((t, k))
+    let t = row.number(0)?;
+    if !(0.0..1.0).contains(&t) {
+        return Err(row.err(0, format!("must lie in [0, 1) (got {t})")));
     }
+    if let Some(prev) = prev
+        && t <= prev
+    {
+        return Err(row.err(
+            0,
+            format!("must be strictly increasing (got {t} after {prev})"),
+        ));
+    }
+    let k = row.number(1)?;
+    if k <= 0.0 {
+        return Err(row.err(1, format!("must be positive (got {k})")));
+    }
+    Ok((t, k))
 }
 
 /// Periodic linear interpolation of (xs, ys), xs strictly increasing in [0, 1), at x.

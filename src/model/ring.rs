@@ -272,7 +272,7 @@ pub const COLUMNS: [Column; 9] = [
     col("type", "string", "-", true),
 ];
 
-use crate::model::csv::err;
+use crate::model::csv::{Row, err};
 
 /// Parse a `ring-modes.v1` CSV text; `file` labels the messages, `default_damping` fills an
 /// empty or absent `damping_ratio`.
@@ -298,6 +298,7 @@ pub fn parse_ring_modes(
     let header_line = header.line;
     let cols: Vec<(&str, bool)> = COLUMNS.iter().map(|c| (c.name, c.required)).collect();
     let index = crate::model::csv::header_index(file, header_line, &header.fields, &cols)?;
+    let names: Vec<&str> = COLUMNS.iter().map(|c| c.name).collect();
     let mut modes = Vec::new();
     for rec in lines {
         let row = Row {
@@ -305,8 +306,9 @@ pub fn parse_ring_modes(
             line: rec.line,
             fields: &rec.fields,
             index: &index,
+            names: &names,
         };
-        modes.push(row.mode(default_damping)?);
+        modes.push(mode_of(&row, default_damping)?);
     }
     if modes.is_empty() {
         return Err(err(
@@ -319,108 +321,64 @@ pub fn parse_ring_modes(
     Ok(modes)
 }
 
-/// One data line of a `ring-modes.v1` table: its fields and where each column sits.
-struct Row<'a> {
-    /// File label.
-    file: &'a str,
-    /// 1-based line number.
-    line: usize,
-    /// The record's fields, trimmed.
-    fields: &'a [String],
-    /// Field position of each of [`COLUMNS`] (`None`: column absent).
-    index: &'a [Option<usize>],
-}
-
-impl Row<'_> {
-    /// An error at this line naming column `c`.
-    fn err(&self, c: usize, rule: impl Into<String>) -> SpecError {
-        err(self.file, Some(self.line), COLUMNS[c].name, rule)
+/// The mode of the data line `row` of a `ring-modes.v1` table (`default_damping` where
+/// `damping_ratio` is empty or absent).
+fn mode_of(row: &Row, default_damping: f64) -> Result<RingMode, SpecError> {
+    let label = row.text(0)?.to_string();
+    let frequency_hz = row.number(1)?;
+    if frequency_hz <= 0.0 {
+        return Err(row.err(1, format!("must be > 0 (got {frequency_hz})")));
     }
-
-    /// The field of column `c` ("" when absent).
-    fn field(&self, c: usize) -> &str {
-        self.index[c]
-            .and_then(|pos| self.fields.get(pos))
-            .map_or("", String::as_str)
+    let damping_ratio = if row.field(2).is_empty() {
+        default_damping
+    } else {
+        row.number(2)?
+    };
+    if !(0.0..1.0).contains(&damping_ratio) {
+        return Err(row.err(2, format!("must be in [0, 1) (got {damping_ratio})")));
     }
-
-    /// The non-empty field of column `c`.
-    fn text_of(&self, c: usize) -> Result<&str, SpecError> {
-        let v = self.field(c);
-        if v.is_empty() {
-            Err(self.err(c, "value is missing"))
-        } else {
-            Ok(v)
-        }
+    let modal_mass = row.number(3)?;
+    if modal_mass <= 0.0 {
+        return Err(row.err(3, format!("must be > 0 kg (got {modal_mass})")));
     }
-
-    /// The finite number of column `c`.
-    fn number(&self, c: usize) -> Result<f64, SpecError> {
-        let v = self.text_of(c)?;
-        match v.parse::<f64>() {
-            Ok(x) if x.is_finite() => Ok(x),
-            _ => Err(self.err(c, format!("must be a finite number (got `{v}`)"))),
+    let order_text = row.text(4)?;
+    let order: u32 = order_text.parse().map_err(|_| {
+        row.err(
+            4,
+            format!("must be a non-negative integer (got `{order_text}`)"),
+        )
+    })?;
+    let orientation = match row.text(5)? {
+        "cos" => Orientation::Cos,
+        "sin" => Orientation::Sin,
+        other => {
+            return Err(row.err(5, format!("must be `cos` or `sin` (got `{other}`)")));
         }
-    }
-
-    /// The mode of this line (`default_damping` where `damping_ratio` is empty or absent).
-    fn mode(&self, default_damping: f64) -> Result<RingMode, SpecError> {
-        let label = self.text_of(0)?.to_string();
-        let frequency_hz = self.number(1)?;
-        if frequency_hz <= 0.0 {
-            return Err(self.err(1, format!("must be > 0 (got {frequency_hz})")));
-        }
-        let damping_ratio = if self.field(2).is_empty() {
-            default_damping
-        } else {
-            self.number(2)?
-        };
-        if !(0.0..1.0).contains(&damping_ratio) {
-            return Err(self.err(2, format!("must be in [0, 1) (got {damping_ratio})")));
-        }
-        let modal_mass = self.number(3)?;
-        if modal_mass <= 0.0 {
-            return Err(self.err(3, format!("must be > 0 kg (got {modal_mass})")));
-        }
-        let order_text = self.text_of(4)?;
-        let order: u32 = order_text.parse().map_err(|_| {
-            self.err(
-                4,
-                format!("must be a non-negative integer (got `{order_text}`)"),
-            )
-        })?;
-        let orientation = match self.text_of(5)? {
-            "cos" => Orientation::Cos,
-            "sin" => Orientation::Sin,
-            other => {
-                return Err(self.err(5, format!("must be `cos` or `sin` (got `{other}`)")));
-            }
-        };
-        let radial = self.number(6)?;
-        let tangential = self.number(7)?;
-        let type_text = self.text_of(8)?;
-        let kind = RingModeType::from_name(type_text).ok_or_else(|| {
-            let known: Vec<&str> = RingModeType::ALL.iter().map(|t| t.as_str()).collect();
-            self.err(
-                8,
-                format!(
-                    "unknown mode type `{type_text}` (known: {})",
-                    known.join(", ")
-                ),
-            )
-        })?;
-        Ok(RingMode {
-            label,
-            frequency_hz,
-            damping_ratio,
-            modal_mass,
-            order,
-            orientation,
-            radial,
-            tangential,
-            kind,
-        })
-    }
+    };
+    let radial = row.number(6)?;
+    let tangential = row.number(7)?;
+    let type_text = row.text(8)?;
+    let kind = RingModeType::from_name(type_text).ok_or_else(|| {
+        let known: Vec<&str> = RingModeType::ALL.iter().map(|t| t.as_str()).collect();
+        row.err(
+            8,
+            format!(
+                "unknown mode type `{type_text}` (known: {})",
+                known.join(", ")
+            ),
+        )
+    })?;
+    Ok(RingMode {
+        label,
+        frequency_hz,
+        damping_ratio,
+        modal_mass,
+        order,
+        orientation,
+        radial,
+        tangential,
+        kind,
+    })
 }
 
 /// Rim section of the thin-ring idealisation, from the gear geometry.
