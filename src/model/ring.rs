@@ -201,31 +201,28 @@ impl RingModel {
                 continue;
             };
             used[j] = true;
-            let (a, b) = (&modes[i], &modes[j]);
-            let mean = |x: f64, y: f64| 0.5 * (x + y);
-            let pair = (
-                mean(a.frequency_hz, b.frequency_hz),
-                mean(a.damping_ratio, b.damping_ratio),
-                mean(a.modal_mass, b.modal_mass),
-                mean(a.radial, b.radial),
-                mean(a.tangential, b.tangential),
-            );
+            // Frequency, damping ratio, modal mass, R, T: the data twins share.
+            let data = |m: &RingMode| {
+                [
+                    m.frequency_hz,
+                    m.damping_ratio,
+                    m.modal_mass,
+                    m.radial,
+                    m.tangential,
+                ]
+            };
+            let (a, b) = (data(&modes[i]), data(&modes[j]));
+            let pair: [f64; 5] = std::array::from_fn(|n| 0.5 * (a[n] + b[n]));
             for k in [i, j] {
                 let m = &mut modes[k];
-                changed |= (
+                changed |= data(m) != pair;
+                [
                     m.frequency_hz,
                     m.damping_ratio,
                     m.modal_mass,
                     m.radial,
                     m.tangential,
-                ) != pair;
-                (
-                    m.frequency_hz,
-                    m.damping_ratio,
-                    m.modal_mass,
-                    m.radial,
-                    m.tangential,
-                ) = pair;
+                ] = pair;
             }
         }
         modes.extend(twins);
@@ -690,7 +687,11 @@ pub struct PatternCompliance {
 /// adding ((sin α_r R)² + (cos α_r T)²) / (M ω²) (an m = 0 mode (−sin α_r R + cos α_r T)² /
 /// (M ω²)), and m ≡ ±1 (mod N) onto x and y, each pair adding the same expression; the
 /// other harmonics add nothing.
-pub fn pattern_compliance(modes: &[RingMode], angles: &[f64], alpha_r: f64) -> PatternCompliance {
+pub fn pattern_compliance<'a>(
+    modes: impl IntoIterator<Item = &'a RingMode>,
+    angles: &[f64],
+    alpha_r: f64,
+) -> PatternCompliance {
     let (sa, ca) = alpha_r.sin_cos();
     let hx: Vec<f64> = angles.iter().map(|&p| -(p + alpha_r).sin()).collect();
     let hy: Vec<f64> = angles.iter().map(|&p| (p + alpha_r).cos()).collect();

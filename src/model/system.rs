@@ -460,15 +460,12 @@ fn structure_supports(
     let mut radial = scale * k.radial_n_per_m;
     let mut torsional = scale * k.torsional_on_radius(lumped.ring.radius);
     if let Some(modes) = rigid_modes {
-        let pick = |keep: &dyn Fn(&ring::RingMode) -> bool| -> Vec<ring::RingMode> {
-            modes.iter().filter(|m| keep(m)).cloned().collect()
-        };
-        let torsion = |m: &ring::RingMode| m.order == 0 && m.radial == 0.0;
-        let rot = pick(&|m| !torsion(m));
-        let tr = pick(&|m| m.order != 1);
+        let torsion = |m: &&ring::RingMode| m.order == 0 && m.radial == 0.0;
         let alpha = lumped.alpha_r;
-        let c_rot = ring::pattern_compliance(&rot, angles, alpha).rotation_m_per_n;
-        let c_tr = ring::pattern_compliance(&tr, angles, alpha).translation_m_per_n;
+        let rot = modes.iter().filter(|m| !torsion(m));
+        let c_rot = ring::pattern_compliance(rot, angles, alpha).rotation_m_per_n;
+        let tr = modes.iter().filter(|m| m.order != 1);
+        let c_tr = ring::pattern_compliance(tr, angles, alpha).translation_m_per_n;
         radial = 1.0 / (1.0 / radial + c_tr);
         torsional = 1.0 / (1.0 / torsional + c_rot);
     }

@@ -148,8 +148,8 @@ const METRICS: [&str; 5] = [
 /// compliance at the mesh circle (support plus modes, here summed from the coupled `RingMode`s,
 /// not from the FE) is the static one to round-off (bound 1e-9). The rigid ring rests on the
 /// structure as the N meshes see it (the next test). With the structure 10³× stiffer
-/// the coupled run's metrics equal the rigid ring's within 0.5 % (measured at most 0.14 %, the
-/// ring's dynamic factor); on the m = 1 and m = 0 static supports alone (the rigid ring
+/// the coupled run's metrics equal the rigid ring's within 0.5 % (measured at most 0.042 %, the
+/// ring's RMS acceleration); on the m = 1 and m = 0 static supports alone (the rigid ring
 /// blind to the m = 3 and m = 6 shapes the three meshes load in phase) the ring's RMS
 /// acceleration is more than 1 % away (measured −3.4 %). With no ring mode coupled
 /// (`ring.max_frequency_hz` below every mode) the coupled run is the rigid run (measured
